@@ -12,22 +12,29 @@
 //!
 //! # Detection and isolation: a windowed GLR test
 //! A diagnostic ESO of fixed bandwidth runs beside the controller's (the FAESO adapts
-//! its bandwidth, which would blur the signature). Its disturbance estimate, as a body
-//! wrench, is the residual `r`. Every `sample_period` the detector takes the last
+//! its bandwidth, which would blur the signature), told the wrench of healthy thrusters
+//! (`B f`, with their lag). Its disturbance estimate, as a body wrench, less the faults
+//! already known (`(e_hat_k - 1) B_k F_w[f_k]`, exact, so that a new estimate leaves no
+//! step behind), is the residual `r`. Every `sample_period` the detector takes the last
 //! `window` seconds of `r` and of the thrusts and tests, for each thruster `k` and each
-//! candidate onset `t0` in the window, the model
+//! candidate onset `t0` from `min_lag` to `max_lag` back, the model
 //!
 //! ```text
-//! r_c(t) = a_c + b_c t + c_c t^2  +  de_k B_ck u_k(t),   u_k = F_w[f_k(t) H(t - t0)]
+//! r_c(t) = P_c(t) + g_c F_w[w_c](t)  +  de_k B_ck u_k(t),   u_k = F_w[f_k(t) H(t - t0)]
 //! ```
 //!
-//! per channel `c` (x, y, z, psi): a quadratic background (the external disturbance and
-//! model error, smooth over a fraction of a second) plus a change `de_k` of the
-//! effectiveness of thruster `k` at `t0`, seen through the observer's filter `F_w`.
-//! With channel weights `1 / sigma_c^2`, the least-squares `de_k` and the generalized
-//! likelihood ratio `S_k` (the weighted energy the fault explains beyond the
-//! background) have closed forms. A fault is declared when the best `S` exceeds
-//! `threshold` with `|de| >= min_change` on `confirm` consecutive samples.
+//! per channel `c` (x, y, z, psi): a background of a polynomial `P_c` (degree
+//! `degree`: the external disturbance, smooth over a fraction of a second) and of the
+//! believed applied wrench `w_c` through the observer (a model error proportional to
+//! the command, a wrong mass above all), plus a change `de_k` of the effectiveness of
+//! thruster `k` at `t0`, seen through the observer's filter `F_w`. With channel weights
+//! `1 / sigma_c^2` (sigma the larger of the configured floor and the RMS the background
+//! left in recent healthy windows), the least-squares `de_k` and the generalized
+//! likelihood ratio `S_k` (twice the log-likelihood ratio: the weighted energy the
+//! fault explains beyond the background) have closed forms. A change is declared when
+//! the best `S` exceeds `threshold` with `|de| >= min_change` on `confirm` agreeing
+//! tests, once its onset is `max_lag` old (the estimate then rests on the longest
+//! stretch after it).
 //!
 //! # What can and cannot be told apart
 //! Only the direction `B_k` (in the weighted metric) distinguishes thrusters. Columns
@@ -37,9 +44,10 @@
 //! reported as the group ("thruster 5 or 6") and its loss shared equally between them,
 //! which is exact for the wrench and for the capacity when their columns and limits are
 //! equal. Beyond the static groups, when another thruster explains the residual almost
-//! as well (`S_j > S_best - separation` and `S_j >= ambiguity S_best`), the detector reports the ambiguous set and
-//! changes nothing. A thruster that is switched off (dead, removed from the allocation)
-//! is never commanded again, so its recovery cannot be observed: `reset` restores it.
+//! as well (`S_j > S_best - separation` and `S_j >= ambiguity S_best`), the detector
+//! reports the ambiguous set and changes nothing. A thruster that is switched off
+//! (dead, removed from the allocation) is never commanded again, so its recovery
+//! cannot be observed: `reset` restores it.
 //!
 //! Pure code: time, the measurement and the thrusts come in as arguments; no
 //! allocation after construction.
