@@ -124,9 +124,26 @@ pub struct Outcome {
 }
 
 impl Outcome {
-    /// Isolated to exactly the faulty thruster's group.
+    /// Isolated to the faulty thruster or to its group (the thrusters it cannot be
+    /// told apart from passively).
     pub fn correct(&self) -> bool {
-        self.isolated == Some(self.group)
+        self.isolated.is_some_and(|m| {
+            m & !self.group == 0 && self.case.thruster.is_some_and(|k| m & (1 << k) != 0)
+        })
+    }
+
+    /// Changed the estimate of thrusters without the faulty one.
+    pub fn wrong(&self) -> bool {
+        self.case
+            .thruster
+            .is_some_and(|k| self.isolated.is_some_and(|m| m & (1 << k) == 0))
+    }
+
+    /// Isolated to the faulty thruster alone.
+    pub fn exact(&self) -> bool {
+        self.case
+            .thruster
+            .is_some_and(|k| self.isolated == Some(1 << k))
     }
 }
 

@@ -68,8 +68,9 @@ fn a_thruster_losing_thrust_is_named_and_flown_around() {
     );
     println!("largest horizontal excursion after the fault: {worst:.3} m");
     assert!(worst < 0.3, "stayed on station within {worst} m");
-    // The operator resets: every thruster back in the allocation, reported. (A fault
-    // still there is found again only if a new step in its command reveals it.)
+    // The operator resets: every thruster back in the allocation, reported; the fault,
+    // still there, is found again as a new one (the reset reads as a recovery now, and
+    // the loss shows again through the observer).
     r.outs.clear();
     r.gcs(GcsInput::ParamSet {
         id: "FD_RESET".into(),
@@ -83,6 +84,14 @@ fn a_thruster_losing_thrust_is_named_and_flown_around() {
     );
     assert_eq!(r.ap.thruster_effectiveness(), model::Vector6::repeat(1.0));
     assert!(!r.ap.fault_active());
+    r.run(1.0);
+    println!("after the reset: {:?}", r.texts());
+    assert!(
+        r.texts().iter().any(|t| t.starts_with("Thruster 3 fault")),
+        "{:?}",
+        r.texts()
+    );
+    assert!((r.ap.thruster_effectiveness()[2] - 0.25).abs() < 0.15);
 }
 
 /// The shipped dive with its fault replaced by `fault` (a `[[faults]]` table).

@@ -38,9 +38,10 @@ fn loaded_faults_are_declared_fast_and_isolated() {
     for c in [
         case(1, 0.5, 200.0, 0.0, 10.0),
         case(3, 1.0, 300.0, -0.3, 23.4),
-        case(4, 0.75, 50.0, 0.0, 31.0),
+        case(4, 0.75, 50.0, 0.0, 20.0),
     ] {
         let o = run_case(&base, &spec, &cfg, &c, true);
+        assert!(o.step >= 10.0, "{c:?} is a loaded case: {} N lost", o.step);
         assert_eq!(o.false_alarms, 0, "{c:?}");
         let delay = o
             .delay

@@ -143,14 +143,12 @@ fn detection_table(md: &mut String, f: &[Outcome]) {
             pct(iso.iter().filter(|o| o.correct()).count(), iso.len()),
             pct(grp.iter().filter(|o| o.correct()).count(), grp.len()),
             of.iter().filter(|o| o.ambiguous_reported).count(),
-            of.iter()
-                .filter(|o| o.isolated.is_some_and(|m| m & o.group == 0))
-                .count(),
+            of.iter().filter(|o| o.wrong()).count(),
         );
     }
     let est: Vec<f64> = f
         .iter()
-        .filter(|o| o.correct() && o.group.count_ones() == 1)
+        .filter(|o| o.exact())
         .map(|o| (o.estimate - (1.0 - o.case.loss)).abs())
         .collect();
     let _ = writeln!(
@@ -273,6 +271,14 @@ fn outcome_json(o: &Outcome) -> serde_json::Value {
         "false_alarms": o.false_alarms,
         "max_statistic_healthy": o.max_statistic_healthy,
         "rmset": o.metrics.rmset,
+        "diagnoses": o.diagnoses.iter().map(|d| serde_json::json!({
+            "kind": format!("{:?}", d.kind),
+            "thrusters": autopilot::daemon::faults::names(d.thrusters),
+            "effectiveness": d.effectiveness,
+            "onset": d.onset,
+            "at": d.at,
+            "statistic": d.statistic,
+        })).collect::<Vec<_>>(),
     })
 }
 

@@ -29,14 +29,9 @@ impl Detector {
         // latter made orthonormal to the quadratic (zero when it adds nothing).
         let mut g = [[0.0; DOF]; MAX_SAMPLES];
         for c in 0..DOF {
-            let w0 = self.w[self.at(0)][c];
-            let (mut y1, mut y2, mut y3) = (w0, w0, w0);
+            let mut filter = Filter3::steady(self.w[self.at(0)][c]);
             for (j, gj) in g.iter_mut().enumerate().take(n) {
-                let v = self.w[self.at(j)][c];
-                y1 = a * y1 + (1.0 - a) * v;
-                y2 = a * y2 + (1.0 - a) * y1;
-                y3 = a * y3 + (1.0 - a) * y2;
-                gj[c] = y3;
+                gj[c] = filter.push(self.w[self.at(j)][c], a);
             }
             let mut p = [0.0; 4];
             for (j, gj) in g.iter().enumerate().take(n) {
@@ -55,15 +50,12 @@ impl Detector {
                 gj[c] = if keep { gj[c] / norm.sqrt() } else { 0.0 };
             }
         }
-        // The residual less the faults already known, `(e_hat_k - 1) B_k F_w[f_k]`.
+        // The residual less the faults already known, `B F_w[(e_hat(t) - 1) f]`.
         let mut rc = [[0.0; DOF]; MAX_SAMPLES];
         for (j, row) in rc.iter_mut().enumerate().take(n) {
             let i = self.at(j);
             for c in 0..DOF {
-                row[c] = self.r[i][c]
-                    - (0..THRUSTERS)
-                        .map(|k| (self.e_hat[k] - 1.0) * self.b[(c, k)] * self.fl[i][k])
-                        .sum::<f64>();
+                row[c] = self.r[i][c] - self.kn[i][c];
             }
         }
         // Residual without its background.
@@ -107,15 +99,13 @@ impl Detector {
                     .sum();
             }
             for j0 in first..=last {
-                let (mut y1, mut y2, mut y3) = (0.0, 0.0, 0.0);
+                let mut filter = Filter3::default();
                 let (mut num, mut uu) = (0.0, 0.0);
                 let mut qu = [0.0; 4];
                 let mut gu = [0.0; DOF];
                 for j in j0..n {
                     let v = self.f[self.at(j)][k];
-                    y1 = a * y1 + (1.0 - a) * v;
-                    y2 = a * y2 + (1.0 - a) * y1;
-                    y3 = a * y3 + (1.0 - a) * y2;
+                    let y3 = filter.push(v, a);
                     num += y3 * z[j];
                     uu += y3 * y3;
                     for (m, q) in qu.iter_mut().enumerate() {
@@ -154,6 +144,48 @@ impl Detector {
             onset,
             ms,
         }
+    }
+}
+
+/// The observer's response to a disturbance, `w^3 / (s + w)^3`, as three first-order
+/// stages `a = exp(-w h)` on samples `h` apart, each with a trapezoidal input: the
+/// plain recursion `y = a y + (1 - a) v` lags the continuous filter by about `h / 2`
+/// per stage, 18 % of the response at 4 Hz (30 rad/s, 5 ms), this one 0.6 %.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(super) struct Filter3 {
+    y: [f64; 3],
+    u: [f64; 3],
+}
+
+impl Filter3 {
+    /// At rest at `v`.
+    pub fn steady(v: f64) -> Self {
+        Filter3 {
+            y: [v; 3],
+            u: [v; 3],
+        }
+    }
+
+    /// Adds `s` times the state of `other` (the filter is linear: the response to the
+    /// sum of the inputs).
+    pub fn add_scaled(&mut self, other: &Filter3, s: f64) {
+        for i in 0..3 {
+            self.y[i] += s * other.y[i];
+            self.u[i] += s * other.u[i];
+        }
+    }
+
+    /// Takes the next sample; returns the output.
+    #[inline]
+    pub fn push(&mut self, v: f64, a: f64) -> f64 {
+        let mut x = v;
+        for i in 0..3 {
+            let y = a * self.y[i] + (1.0 - a) * 0.5 * (x + self.u[i]);
+            self.u[i] = x;
+            self.y[i] = y;
+            x = y;
+        }
+        x
     }
 }
 

@@ -14,8 +14,9 @@
 //! A diagnostic ESO of fixed bandwidth runs beside the controller's (the FAESO adapts
 //! its bandwidth, which would blur the signature), told the wrench of healthy thrusters
 //! (`B f`, with their lag). Its disturbance estimate, as a body wrench, less the faults
-//! already known (`(e_hat_k - 1) B_k F_w[f_k]`, exact, so that a new estimate leaves no
-//! step behind), is the residual `r`. Every `sample_period` the detector takes the last
+//! already known (`B_k F_w[(e_hat_k(t) - 1) f_k]`, each change of a belief from its
+//! estimated onset on, so that a declaration leaves no transient behind: see `known`),
+//! is the residual `r`. Every `sample_period` the detector takes the last
 //! `window` seconds of `r` and of the thrusts and tests, for each thruster `k` and each
 //! candidate onset `t0` from `min_lag` to `max_lag` back, the model
 //!
@@ -25,9 +26,11 @@
 //!
 //! per channel `c` (x, y, z, psi): a background of a polynomial `P_c` (degree
 //! `degree`: the external disturbance, smooth over a fraction of a second) and of the
-//! believed applied wrench `w_c` through the observer (a model error proportional to
-//! the command, a wrong mass above all), plus a change `de_k` of the effectiveness of
-//! thruster `k` at `t0`, seen through the observer's filter `F_w`. With channel weights
+//! wrench the observer was told, `w_c`, through it (a model error proportional to the
+//! command, a wrong mass above all, scales the told wrench, known faults or not), plus a change `de_k` of the effectiveness of
+//! thruster `k` at `t0`, seen through the observer's filter `F_w` (three first-order
+//! stages with a trapezoidal input, within 1 % of the continuous filter up to 4 Hz at
+//! the 5 ms test period; the plain recursion was 5 % off at 1 Hz). With channel weights
 //! `1 / sigma_c^2` (sigma the larger of the configured floor and the RMS the background
 //! left in recent healthy windows), the least-squares `de_k` and the generalized
 //! likelihood ratio `S_k` (twice the log-likelihood ratio: the weighted energy the
@@ -43,7 +46,7 @@
 //! column. They form a group, computed from the geometry at start; a fault there is
 //! reported as the group ("thruster 5 or 6") and its loss shared equally between them,
 //! which is exact for the wrench and for the capacity when their columns and limits are
-//! equal. Beyond the static groups, when another thruster explains the residual almost
+//! equal; once a member is switched off, the others are tested alone. Beyond the static groups, when another thruster explains the residual almost
 //! as well (`S_j > S_best - separation` and `S_j >= ambiguity S_best`), the detector
 //! reports the ambiguous set and changes nothing. A thruster that is switched off
 //! (dead, removed from the allocation) is never commanded again, so its recovery
@@ -63,9 +66,10 @@ use crate::control::{Bandwidth, Observer};
 
 mod config;
 mod glr;
+mod known;
 
 pub use config::FdiConfig;
-use glr::basis;
+use glr::{Filter3, basis};
 
 /// Largest window (samples).
 pub const MAX_SAMPLES: usize = 128;
@@ -131,7 +135,8 @@ pub struct Detector {
     observer: Observer,
     thrust: Vector6,
     lagged: Vector6,
-    filtered: [[f64; 3]; THRUSTERS],
+    known: [Filter3; THRUSTERS],
+    filtered: [Filter3; THRUSTERS],
     e_hat: Vector6,
     n: usize,
     len: usize,
@@ -139,6 +144,7 @@ pub struct Detector {
     r: [[f64; DOF]; MAX_SAMPLES],
     w: [[f64; DOF]; MAX_SAMPLES],
     f: [[f64; THRUSTERS]; MAX_SAMPLES],
+    kn: [[f64; DOF]; MAX_SAMPLES],
     fl: [[f64; THRUSTERS]; MAX_SAMPLES],
     t: [f64; MAX_SAMPLES],
     q: [[f64; 4]; MAX_SAMPLES],
@@ -181,7 +187,8 @@ impl Detector {
             observer: Observer::new(vehicle, Bandwidth::Fixed(cfg.observer_bandwidth)),
             thrust: Vector6::zeros(),
             lagged: Vector6::zeros(),
-            filtered: [[0.0; 3]; THRUSTERS],
+            known: [Filter3::default(); THRUSTERS],
+            filtered: [Filter3::default(); THRUSTERS],
             e_hat: Vector6::repeat(1.0),
             n,
             len: 0,
@@ -189,6 +196,7 @@ impl Detector {
             r: [[0.0; DOF]; MAX_SAMPLES],
             w: [[0.0; DOF]; MAX_SAMPLES],
             f: [[0.0; THRUSTERS]; MAX_SAMPLES],
+            kn: [[0.0; DOF]; MAX_SAMPLES],
             fl: [[0.0; THRUSTERS]; MAX_SAMPLES],
             t: [0.0; MAX_SAMPLES],
             q: [[0.0; 4]; MAX_SAMPLES],
@@ -222,13 +230,21 @@ impl Detector {
         &self.e_hat
     }
 
+    /// The residual scale in use per channel (N, N m): the larger of the configured
+    /// floor and the RMS the background left in recent healthy windows.
+    pub fn residual_scale(&self) -> Vector4 {
+        Vector4::from_fn(|c, _| self.scale[c].max(self.cfg.sigma[c].powi(2)).sqrt())
+    }
+
     /// The last test's best explanation.
     pub fn last_test(&self) -> &Test {
         &self.last
     }
 
-    /// Back to all healthy (an operator's reset), the observer and the window kept: a
-    /// fault still there shows again when its thruster's command changes.
+    /// Back to all healthy (an operator's reset), the observer and the window kept:
+    /// as if every thruster recovered now (the known faults fade from the residual
+    /// through the observer's filter), so a fault still there shows again as a new
+    /// one.
     pub fn reset(&mut self) {
         self.e_hat = Vector6::repeat(1.0);
         self.pending = None;
@@ -264,15 +280,10 @@ impl Detector {
     ///
     /// The diagnostic observer is told the wrench of healthy thrusters (`B f`, the
     /// thrusts with their lag): its residual holds every fault, known or not, as
-    /// `(e_k - 1) f_k B_k`; the known part is taken out at test time, exactly, which
-    /// makes a change of the estimates leave no step behind.
+    /// `(e_k - 1) f_k B_k`; the known part is taken out at test time.
     pub fn step(&mut self, t: f64, y: &Vector4, dt: f64) {
-        let psi = self.observer.estimate().pos[3];
-        let body = self.b * self.lagged;
-        let earth = model::body_to_earth(psi, &body);
-        let u = self.vehicle.earth_accel_of_force(psi, &earth);
-        self.observer.update(y, &u, dt);
-        // The thrust the thrusters produce follows the command with their lag.
+        // The thrust the thrusters produced over the last `dt` (commanded after the
+        // previous measurement) follows the command with their lag.
         for k in 0..THRUSTERS {
             let tc = self.lag[k];
             let a = if tc > 0.0 {
@@ -282,6 +293,11 @@ impl Detector {
             };
             self.lagged[k] += a * (self.thrust[k] - self.lagged[k]);
         }
+        let psi = self.observer.estimate().pos[3];
+        let body = self.b * self.lagged;
+        let earth = model::body_to_earth(psi, &body);
+        let u = self.vehicle.earth_accel_of_force(psi, &earth);
+        self.observer.update(y, &u, dt);
         if t < self.next_sample {
             return;
         }
@@ -295,22 +311,27 @@ impl Detector {
             .vehicle
             .earth_force_of_accel(est.pos[3], &est.disturbance);
         let body = earth_to_body(y[3], &earth);
-        let believed = self.b * self.lagged.component_mul(&self.e_hat);
+        // The wrench the observer was told (healthy thrusters): a model error, a wrong
+        // mass above all, scales what the observer is told, so this is its regressor,
+        // known faults or not.
+        let told = self.b * self.lagged;
         let i = self.head;
         for c in 0..DOF {
             self.r[i][c] = body[c];
-            self.w[i][c] = believed[c];
+            self.w[i][c] = told[c];
         }
-        // Each thrust through the observer's filter, continuously.
+        // What the known faults put in the residual, `B F_w[(e_hat(t) - 1) f]`, each
+        // change of `e_hat` from its estimated onset on (see `declare`).
         let a = (-self.cfg.observer_bandwidth * self.cfg.sample_period).exp();
+        self.kn[i] = [0.0; DOF];
         for k in 0..THRUSTERS {
             let v = self.lagged[k];
-            let s = &mut self.filtered[k];
-            s[0] = a * s[0] + (1.0 - a) * v;
-            s[1] = a * s[1] + (1.0 - a) * s[0];
-            s[2] = a * s[2] + (1.0 - a) * s[1];
+            let s = self.known[k].push((self.e_hat[k] - 1.0) * v, a);
             self.f[i][k] = v;
-            self.fl[i][k] = s[2];
+            self.fl[i][k] = self.filtered[k].push(v, a);
+            for c in 0..DOF {
+                self.kn[i][c] += self.b[(c, k)] * s;
+            }
         }
         self.t[i] = t;
         self.head = (i + 1) % MAX_SAMPLES;
@@ -372,22 +393,47 @@ impl Detector {
             if let Some(p) = self.pending.take() {
                 if p.count >= self.cfg.confirm {
                     self.declare(t, &p);
+                    return;
                 }
             }
             return;
         }
         let close =
             |s: f64| s > stat[best] - self.cfg.separation && s >= self.cfg.ambiguity * stat[best];
+        // Within a group of parallel columns the thrusters differ only by their signals.
+        // Believed alike (the same commands), they are changed together, the loss shared
+        // equally. Believed unlike (a member switched off, or one of them changed
+        // alone), the best one, unless another explains the residual about as well:
+        // then the one already believed faultier (a fault grows where it is).
+        let in_use = bits(group)
+            .filter(|&j| self.e_hat[j] > 0.0)
+            .fold(0u8, |m, j| m | (1 << j));
+        let alike = bits(in_use).all(|j| self.e_hat[j] == self.e_hat[best]);
+        let near = bits(in_use)
+            .filter(|&j| j == best || close(stat[j]))
+            .fold(0u8, |m, j| m | (1 << j));
+        let faultiest = bits(near)
+            .min_by(|&i, &j| self.e_hat[i].total_cmp(&self.e_hat[j]))
+            .unwrap_or(best);
+        let (best, set) = if alike {
+            (best, in_use)
+        } else if near.count_ones() > 1 {
+            (faultiest, 1 << faultiest)
+        } else {
+            (best, 1 << best)
+        };
+        let onset_t = self.t[self.at(onset[best])];
         let ambiguous = close(runner_up);
         let mask = if ambiguous {
             (0..THRUSTERS)
                 .filter(|&j| close(stat[j]))
-                .fold(group, |m, j| m | self.groups[j])
+                .fold(set, |m, j| m | self.groups[j])
         } else {
-            group
+            set
         };
         let mut c = Candidate {
             thruster: best,
+            set,
             mask,
             ambiguous,
             change: change[best],
@@ -408,49 +454,16 @@ impl Detector {
             self.declare(t, &c);
         }
     }
-
-    fn declare(&mut self, t: f64, c: &Candidate) {
-        let best = c.thruster;
-        let group = self.groups[best];
-        let mut d = Diagnosis {
-            kind: Kind::Ambiguous,
-            thrusters: c.mask,
-            effectiveness: (self.e_hat[best] + c.change).clamp(0.0, 1.0),
-            onset: c.onset,
-            at: t,
-            statistic: c.statistic,
-        };
-        if !c.ambiguous {
-            // Shared equally within a group of identical columns.
-            let share = c.change / f64::from(group.count_ones());
-            for k in bits(group) {
-                let mut e = (self.e_hat[k] + share).clamp(0.0, 1.0);
-                if e < self.cfg.dead_below {
-                    e = 0.0;
-                } else if share > 0.0 && e > 1.0 - self.cfg.min_change {
-                    e = 1.0;
-                }
-                self.e_hat[k] = e;
-            }
-            let e = self.e_hat[best];
-            d.kind = match (share < 0.0, e) {
-                (true, 0.0) => Kind::Dead,
-                (false, 1.0) => Kind::Recovered,
-                _ => Kind::Fault,
-            };
-        }
-        if self.events.len() < self.events.capacity() {
-            self.events.push_back(d);
-        }
-        self.pending = None;
-        self.test_after = t + self.cfg.settle - self.cfg.window;
-    }
 }
 
 /// A significant test result waiting for confirmation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Candidate {
     thruster: usize,
+    /// The thrusters whose effectiveness changes: the best one, or its group when
+    /// they cannot be told apart.
+    set: u8,
+    /// The thrusters reported.
     mask: u8,
     ambiguous: bool,
     change: f64,
