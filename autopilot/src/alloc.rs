@@ -86,6 +86,33 @@ impl Allocator {
         &self.b
     }
 
+    /// Adds the thrust pattern `extra` (N, the fault detector's null-space probe) to
+    /// `a`, scaled down as a whole (its direction kept) as far as needed to keep every
+    /// thruster within its limits; the achieved wrench is recomputed.
+    #[inline]
+    pub fn add_within_limits(&self, a: &Allocation, extra: &Vector6) -> Allocation {
+        let mut s = 1.0f64;
+        for k in 0..THRUSTERS {
+            let (f, p) = (a.thrust[k], extra[k]);
+            if p > 0.0 {
+                s = s.min(((self.hi[k] - f) / p).max(0.0));
+            } else if p < 0.0 {
+                s = s.min(((f - self.lo[k]) / -p).max(0.0));
+            }
+        }
+        if s <= 0.0 {
+            return *a;
+        }
+        let thrust = (a.thrust + extra * s)
+            .zip_map(&self.lo, f64::max)
+            .zip_map(&self.hi, f64::min);
+        Allocation {
+            thrust,
+            achieved: self.b * thrust,
+            saturated: a.saturated,
+        }
+    }
+
     /// Allocates the body wrench `tau` (N, N m).
     #[inline]
     pub fn allocate(&self, tau: &Vector4) -> Allocation {

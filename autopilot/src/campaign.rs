@@ -104,6 +104,10 @@ pub struct Outcome {
     /// The thrusters of the first declaration that changed the estimate (not
     /// `Kind::Ambiguous`), if any.
     pub isolated: Option<u8>,
+    /// The thrusters of the last declaration of a loss (`Fault` or `Dead`) after the
+    /// fault, and its delay (s): a group's fault sorted out to one thruster (the probe's
+    /// share test) shows here.
+    pub last_isolated: Option<(u8, f64)>,
     /// A `Kind::Ambiguous` declaration was made after the fault.
     pub ambiguous_reported: bool,
     /// The group the faulty thruster cannot be told apart from (bit mask).
@@ -144,6 +148,22 @@ impl Outcome {
         self.case
             .thruster
             .is_some_and(|k| self.isolated == Some(1 << k))
+    }
+
+    /// Last believed lost on the faulty thruster alone: when (s after the fault).
+    pub fn resolved(&self) -> Option<f64> {
+        let k = self.case.thruster?;
+        self.last_isolated
+            .filter(|(m, _)| *m == 1 << k)
+            .map(|(_, at)| at)
+    }
+
+    /// Last believed lost on one thruster that is not the faulty one.
+    pub fn resolved_wrong(&self) -> bool {
+        self.case.thruster.is_some_and(|k| {
+            self.last_isolated
+                .is_some_and(|(m, _)| m.count_ones() == 1 && m != 1 << k)
+        })
     }
 }
 
@@ -220,6 +240,11 @@ pub fn run_case_traced(
                 .iter()
                 .find(|d| d.kind != Kind::Ambiguous)
                 .map(|d| d.thrusters),
+            last_isolated: after
+                .iter()
+                .rev()
+                .find(|d| matches!(d.kind, Kind::Fault | Kind::Dead))
+                .map(|d| (d.thrusters, d.at - case.fault_time)),
             ambiguous_reported: after.iter().any(|d| d.kind == Kind::Ambiguous),
             group,
             estimate: case.thruster.map_or(1.0, |k| report.effectiveness[k]),

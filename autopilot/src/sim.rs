@@ -206,7 +206,10 @@ pub fn run(
                 alloc.set_effectiveness(d.effectiveness());
             }
         }
-        let a = alloc.allocate(&out.body);
+        let mut a = alloc.allocate(&out.body);
+        if let Some(d) = det.as_ref() {
+            a = alloc.add_within_limits(&a, &d.probe(t));
+        }
         if t < first_fault {
             report.thrust_at_fault = a.thrust;
         }

@@ -153,3 +153,38 @@ fn an_intermittent_thruster_is_switched_off_at_its_first_drop_out() {
     let eta = r.plant.state().eta;
     assert!((eta[0] - held[0]).hypot(eta[1] - held[1]) < 0.1, "{eta:?}");
 }
+
+#[test]
+fn with_the_probe_a_vertical_thruster_is_told_from_its_twin() {
+    // Thruster 6 (vertical left) dies at 15 s, carrying 3 N. Without the probe the
+    // two vertical thrusters cannot be told apart ("5 or 6"), and a fault this small is
+    // not even seen; with an 8 N probe (FD_PROBE) the daemon declares the pair, then
+    // names 6 and switches it off.
+    let mut r =
+        with_fault("[[faults]]\nkind = \"loss\"\nthruster = 6\nfraction = 1.0\nstart = 15.0\n");
+    r.gcs(GcsInput::ParamSet {
+        id: "FD_PROBE".into(),
+        value: 8.0,
+    });
+    dive(&mut r);
+    r.run(15.0 - r.t());
+    assert!(!r.ap.fault_active(), "no false alarm: {:?}", r.texts());
+    let depth = r.plant.state().eta[2];
+    r.outs.clear();
+    let mut worst: f64 = 0.0;
+    while r.t() < 25.0 {
+        r.run(0.01);
+        worst = worst.max((r.plant.state().eta[2] - depth).abs());
+    }
+    let texts = r.texts();
+    println!("probe: {texts:?}, depth excursion {worst:.3} m");
+    assert!(
+        texts.iter().any(|t| t.starts_with("Thruster 6 dead")),
+        "{texts:?}"
+    );
+    let e = r.ap.thruster_effectiveness();
+    assert_eq!(e[5], 0.0, "{e:?}");
+    // The group's declaration measured the pair's total; thruster 5 keeps what 6 lost.
+    assert!(e[4] >= 0.7, "{e:?}");
+    assert!(worst < 0.1, "depth held within {worst} m");
+}

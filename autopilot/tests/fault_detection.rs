@@ -64,6 +64,73 @@ fn heave_thrusters_are_reported_as_the_pair_they_are() {
     assert_eq!(o.isolated, Some(0b11_0000), "{:?}", o.diagnoses);
 }
 
+/// The settings with the null-space probe on (N peak).
+fn probing(cfg: &FdiConfig, amplitude: f64) -> FdiConfig {
+    let mut c = *cfg;
+    c.probe_amplitude = amplitude;
+    c
+}
+
+#[test]
+fn the_probe_finds_a_fault_of_an_idle_thruster() {
+    // Thruster 4 carries 1.1 N when it loses 75 %: passively invisible.
+    let (base, spec, cfg) = setup();
+    let c = case(4, 0.75, 50.0, 0.0, 26.0);
+    let passive = run_case(&base, &spec, &cfg, &c, true);
+    assert!(passive.step < 1.0, "idle: {} N lost", passive.step);
+    assert_eq!(passive.delay, None, "{:?}", passive.diagnoses);
+    let o = run_case(&base, &spec, &probing(&cfg, 10.0), &c, true);
+    println!("{:?}", o.diagnoses);
+    let delay = o
+        .delay
+        .unwrap_or_else(|| panic!("missed: {:?}", o.diagnoses));
+    assert!(delay <= 1.0, "{delay} s");
+    assert!(o.exact() || o.ambiguous_reported, "{:?}", o.diagnoses);
+    assert_eq!(o.resolved().map(|_| ()), Some(()), "{:?}", o.diagnoses);
+    assert!(o.estimate < 0.8, "estimate {}", o.estimate);
+}
+
+#[test]
+fn the_probe_tells_the_heave_pair_apart() {
+    let (base, spec, cfg) = setup();
+    let cfg = probing(&cfg, 10.0);
+    for k in [5, 6] {
+        let c = case(k, 1.0, 200.0, 0.0, 14.0);
+        let o = run_case(&base, &spec, &cfg, &c, true);
+        println!("thruster {k}: {:?}", o.diagnoses);
+        assert!(o.correct(), "the pair first: {:?}", o.diagnoses);
+        let at = o
+            .resolved()
+            .unwrap_or_else(|| panic!("thruster {k} not told apart: {:?}", o.diagnoses));
+        assert!(at <= 1.0, "thruster {k} named {at} s after the fault");
+        assert_eq!(o.estimate, 0.0, "thruster {k} switched off");
+        assert_eq!(o.false_alarms, 0);
+    }
+}
+
+#[test]
+fn the_probe_raises_no_false_alarm_and_leaves_tracking_alone() {
+    let (base, spec, cfg) = setup();
+    for (scale, uncertainty) in [(300.0, 0.0), (50.0, -0.3)] {
+        let c = Case {
+            thruster: None,
+            loss: 0.0,
+            fault_time: f64::INFINITY,
+            scale,
+            uncertainty,
+            seed: 8,
+        };
+        let quiet = run_case(&base, &spec, &cfg, &c, true);
+        let o = run_case(&base, &spec, &probing(&cfg, 10.0), &c, true);
+        assert!(o.diagnoses.is_empty(), "{c:?}: {:?}", o.diagnoses);
+        let (a, b) = (quiet.metrics.rmset, o.metrics.rmset);
+        assert!(
+            (a - b).abs() <= 1e-3 * a,
+            "{c:?}: RMSET {a} without, {b} with"
+        );
+    }
+}
+
 #[test]
 fn no_false_alarm_in_fault_free_storms() {
     let (base, spec, cfg) = setup();

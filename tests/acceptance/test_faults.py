@@ -2,7 +2,8 @@
 in which plant-sim fails thruster 3 by 75% at t = 15 s (scenario file), then one in
 which a test kills thruster 3 at run time (MAV_CMD_INJECT_FAILURE on plant-sim's command
 link). The daemon must name thruster 3 within 1 s of simulated time and keep the
-vehicle on station."""
+vehicle on station. Last, with the null-space probe on (FD_PROBE), a vertical
+thruster killed at run time must be told from its twin."""
 
 import math
 import re
@@ -103,10 +104,59 @@ def test_fault_injected_at_run_time_by_mav_cmd_inject_failure(stack, tmp_path):
     injected = float(plant.wait_line(r"fault injected at t=([\d.]+) s").group(1))
     named, eff3, health, status = watch(gcs, injected + 10, injected)
     plant.stop()
-    assert named is not None, f"no STATUSTEXT naming thruster 3: {gcs_texts}"
+    assert named is not None, f"no STATUSTEXT naming thruster 3: {gcs.texts}"
     declared = float(TEXT.match(named.text).group(3))
     print(f"{named.text!r}: injected at {injected:.3f} s, declared {declared - injected:.2f} s later")
     assert 0.0 <= declared - injected <= 1.0, (named.text, injected)
     assert "dead" in named.text or int(TEXT.match(named.text).group(2)) <= 15, named.text
     assert not health[-1] and status[-1] == M.MAV_STATE_CRITICAL
     assert station_excursion(truth, injected - 0.5, injected + 10) <= STATION_BOUND
+
+
+def current_dive_with_command_link(stack, tmp_path):
+    truth = tmp_path / "truth.csv"
+    text = (CONFIG / "scenarios" / "fault_dive.toml").read_text()
+    scenario = write_scenario(tmp_path, "current_dive", base="fault_dive.toml",
+                              replace=[(text[text.index("[[faults]]"):], "")])
+    plant, _, gcs = stack(scenario, plant_args=("--speed", str(SPEED), "--truth", str(truth),
+                                                "--command", "udpin:127.0.0.1:0"))
+    port = int(plant.wait_line(r"command link on udpin:127\.0\.0\.1:(\d+)").group(1))
+    cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=250, source_component=190)
+    return truth, plant, gcs, cmd
+
+
+def test_with_the_probe_a_dead_vertical_thruster_is_told_from_its_twin(stack, tmp_path):
+    truth, plant, gcs, cmd = current_dive_with_command_link(stack, tmp_path)
+    ack = gcs.set_param("FD_PROBE", 8.0)
+    assert abs(ack.param_value - 8.0) < 1e-6, ack
+    dive(gcs)
+    gcs.wait_sim_time(FAULT_T - 0.15)
+    # Thruster 6 (vertical left) off.
+    cmd.mav.command_long_send(1, 197, M.MAV_CMD_INJECT_FAILURE, 0,
+                              M.FAILURE_UNIT_SYSTEM_MOTOR, M.FAILURE_TYPE_OFF, 6, 0, 0, 0, 0)
+    ack = cmd.recv_match(type="COMMAND_ACK", blocking=True, timeout=5)
+    assert ack is not None and ack.result == M.MAV_RESULT_ACCEPTED, ack
+    injected = float(plant.wait_line(r"fault injected at t=([\d.]+) s").group(1))
+    texts, eff = [], {}
+    deadline = time.time() + 10 / SPEED + 30
+    while time.time() < deadline:
+        m = gcs.wait(["STATUSTEXT", "NAMED_VALUE_FLOAT", "LOCAL_POSITION_NED"], timeout=10)
+        if m.get_type() == "STATUSTEXT" and m.text.startswith("Thruster"):
+            texts.append(m.text)
+        elif m.get_type() == "NAMED_VALUE_FLOAT" and m.name.startswith("EFF_"):
+            eff[m.name] = m.value
+        elif m.get_type() == "LOCAL_POSITION_NED" and m.time_boot_ms / 1000.0 >= injected + 10:
+            break
+    plant.stop()
+    print(f"probe 8 N, thruster 6 off at {injected:.3f} s: {texts}, {eff}")
+    dead = [t for t in texts if t.startswith("Thruster 6 dead")]
+    assert dead, texts
+    declared = float(re.search(r"t=([\d.]+)s", dead[0]).group(1))
+    print(f"{dead[0]!r}: {declared - injected:.2f} s after the injection")
+    assert declared - injected <= 1.5, dead[0]
+    assert not any(re.match(r"Thruster 5 (fault|dead)", t) for t in texts), texts
+    assert eff.get("EFF_6") == 0.0 and eff.get("EFF_5", 0.0) >= 0.7, eff
+    rows = truth_rows(truth, injected - 0.5, injected + 10)
+    depth = max(abs(r[3] - rows[0][3]) for r in rows)
+    print(f"largest depth excursion after the fault: {depth:.3f} m")
+    assert depth <= STATION_BOUND, depth

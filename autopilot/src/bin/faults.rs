@@ -35,6 +35,9 @@ struct Cli {
     /// Worker threads (default: available cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// Peak thrust of the null-space probe (N), overriding the settings file; 0 = off.
+    #[arg(long)]
+    probe: Option<f64>,
     /// Trace one case: THRUSTER(1-6),LOSS,SCALE,DELTA,SEED,FAULT_TIME.
     #[arg(long)]
     trace: Option<String>,
@@ -64,7 +67,11 @@ fn secs(v: Option<f64>) -> String {
 
 fn real_main(cli: Cli) -> Result<()> {
     let text = std::fs::read_to_string(&cli.fdi).with_context(|| cli.fdi.display().to_string())?;
-    let cfg: FdiConfig = toml::from_str(&text).with_context(|| cli.fdi.display().to_string())?;
+    let mut cfg: FdiConfig =
+        toml::from_str(&text).with_context(|| cli.fdi.display().to_string())?;
+    if let Some(a) = cli.probe {
+        cfg.probe_amplitude = a;
+    }
     cfg.check().map_err(anyhow::Error::msg)?;
     let inputs = Inputs::embedded()?;
     let base = inputs.scenario("paper_s1")?;
@@ -92,10 +99,18 @@ fn real_main(cli: Cli) -> Result<()> {
          eq (32) disturbance at s in {{50, 200, 300}}, with and without 30 % parameter \
          uncertainty; a fault of each thruster, loss in {{30, 50, 75, 100}} %, at a time drawn \
          in [5, 40] s; noise seeds 1..={}; a fault not declared within {} s is missed. \
-         Detector: `{}`.\n",
+         Detector: `{}`, {}.\n",
         cli.seeds,
         campaign::HORIZON,
-        cli.fdi.display()
+        cli.fdi.display(),
+        if cfg.probe_amplitude > 0.0 {
+            format!(
+                "null-space probe {} N peak at {} Hz",
+                cfg.probe_amplitude, cfg.probe_frequency
+            )
+        } else {
+            "passive (no probe)".into()
+        }
     );
     detection_table(&mut md, &f);
     step_table(&mut md, &f);
@@ -124,8 +139,9 @@ fn real_main(cli: Cli) -> Result<()> {
 fn detection_table(md: &mut String, f: &[Outcome]) {
     md.push_str(
         "## Detection and isolation by loss\n\n| loss | runs | declared | delay p50 (s) | delay p95 (s) \
-         | isolable: isolated right | thrusters 5-6: group {5, 6} declared | ambiguity reported | \
-         wrong thruster |\n|---|---|---|---|---|---|---|---|---|\n",
+         | isolable: isolated right | thrusters 5-6: group {5, 6} declared | thrusters 5-6: then \
+         named alone, right (p95 s) / wrong | ambiguity reported | wrong thruster \
+         |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for loss in campaign::LOSSES {
         let of: Vec<&Outcome> = f.iter().filter(|o| o.case.loss == loss).collect();
@@ -134,7 +150,7 @@ fn detection_table(md: &mut String, f: &[Outcome]) {
         let grp: Vec<&&Outcome> = of.iter().filter(|o| o.group.count_ones() > 1).collect();
         let _ = writeln!(
             md,
-            "| {:.0} % | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {:.0} % | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             loss * 100.0,
             of.len(),
             pct(delays.len(), of.len()),
@@ -142,6 +158,15 @@ fn detection_table(md: &mut String, f: &[Outcome]) {
             secs(quantile(&delays, 0.95)),
             pct(iso.iter().filter(|o| o.correct()).count(), iso.len()),
             pct(grp.iter().filter(|o| o.correct()).count(), grp.len()),
+            {
+                let r: Vec<f64> = grp.iter().filter_map(|o| o.resolved()).collect();
+                format!(
+                    "{} ({}) / {}",
+                    pct(r.len(), grp.len()),
+                    secs(quantile(&r, 0.95)),
+                    grp.iter().filter(|o| o.resolved_wrong()).count()
+                )
+            },
             of.iter().filter(|o| o.ambiguous_reported).count(),
             of.iter().filter(|o| o.wrong()).count(),
         );

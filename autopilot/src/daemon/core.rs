@@ -285,6 +285,9 @@ impl Autopilot {
     pub(super) fn apply_settings(&mut self) {
         self.controller.retune(&self.settings.active_spec());
         self.fdi.set_threshold(self.settings.fdi.threshold);
+        if self.fdi.config().probe_amplitude != self.settings.fdi.probe {
+            self.fdi.set_probe_amplitude(self.settings.fdi.probe);
+        }
         self.apply_effectiveness();
         let limits = self.limits();
         if let Some(s) = &mut self.shaper {

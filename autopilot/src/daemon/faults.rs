@@ -3,6 +3,7 @@
 
 use model::{THRUSTERS, Vector4, Vector6};
 
+use crate::alloc::Allocation;
 use crate::fdi::{Diagnosis, Kind};
 
 use super::bridge::Severity;
@@ -93,6 +94,15 @@ impl Autopilot {
             let (severity, text) = text(&d);
             self.say(severity, text);
             self.apply_effectiveness();
+        }
+    }
+
+    /// The allocation with the detector's null-space probe added (FD_PROBE > 0).
+    pub(super) fn fdi_probe(&self, t: f64, a: Allocation) -> Allocation {
+        if self.settings.fdi.enabled && self.settings.fdi.probe > 0.0 {
+            self.allocator.add_within_limits(&a, &self.fdi.probe(t))
+        } else {
+            a
         }
     }
 

@@ -161,6 +161,7 @@ impl Autopilot {
         }
         self.fdi_step(t, y, dt);
         let a = self.allocator.allocate(&earth_to_body(y[3], &force));
+        let a = self.fdi_probe(t, a);
         self.controller.applied(&a.achieved);
         self.fdi_applied(&a.thrust);
         self.last_wrench = a.achieved;

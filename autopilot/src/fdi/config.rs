@@ -51,6 +51,14 @@ pub struct FdiConfig {
     /// the first test (s): the controller's start-up transient, where a model error
     /// (mass, damping) is as large as any fault, is not tested.
     pub warmup: f64,
+    /// Peak thrust per thruster of the null-space probe (N); 0 = off, passive
+    /// detection only (see `probe` and README, "Active probing").
+    pub probe_amplitude: f64,
+    /// Frequency of the probe (Hz).
+    pub probe_frequency: f64,
+    /// With the probe: time after a group's declaration during which the share test
+    /// sorts out which of its thrusters lost the thrust (s).
+    pub resolve_time: f64,
 }
 
 impl FdiConfig {
@@ -80,6 +88,14 @@ impl FdiConfig {
         range("sigma_time", self.sigma_time, 0.0, 3600.0);
         range("warmup", self.warmup, 0.0, 3600.0);
         range("degree", self.degree as f64, 0.0, 3.0);
+        range("probe_amplitude", self.probe_amplitude, 0.0, 1e4);
+        range("resolve_time", self.resolve_time, 0.0, 60.0);
+        range(
+            "probe_frequency",
+            self.probe_frequency,
+            0.01,
+            0.25 / self.sample_period,
+        );
         let n = self.samples();
         if !(8..=MAX_SAMPLES).contains(&n) {
             p.push(format!(

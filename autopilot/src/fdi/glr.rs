@@ -15,6 +15,8 @@ pub(super) struct Evaluation {
     pub change: [f64; THRUSTERS],
     pub onset: [usize; THRUSTERS],
     pub ms: Vector4,
+    /// The best redistribution within a group (see `share`).
+    pub share: Option<super::share::Share>,
 }
 
 impl Detector {
@@ -87,7 +89,8 @@ impl Detector {
             let beta: f64 = (0..DOF)
                 .map(|c| self.weight[c] * self.b[(c, k)].powi(2))
                 .sum();
-            if beta <= 0.0 || self.e_hat[k] == 0.0 {
+            // A group with a shared loss still to sort out is the share test's.
+            if beta <= 0.0 || self.e_hat[k] == 0.0 || self.unresolved(k) {
                 continue;
             }
             // A thruster believed healthy cannot get better: only losses are tested.
@@ -143,6 +146,7 @@ impl Detector {
             change,
             onset,
             ms,
+            share: self.share_test(&rt, &g),
         }
     }
 }

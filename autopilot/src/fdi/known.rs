@@ -49,6 +49,7 @@ impl Detector {
     /// Thruster `k`'s effectiveness changed by `de` at `onset` (s): the known-fault
     /// part of the residual is rebuilt from the onset on, as the observer saw it.
     pub(super) fn known_change(&mut self, k: usize, de: f64, onset: f64) {
+        self.onset_of[k] = onset;
         if de == 0.0 {
             return;
         }
@@ -88,6 +89,10 @@ impl Detector {
                 self.known_change(k, e - self.e_hat[k], c.onset);
                 self.e_hat[k] = e;
             }
+            if group.count_ones() > 1 {
+                self.resolving_until = t + self.cfg.resolve_time;
+            }
+            self.update_probe();
             let e = self.e_hat[best];
             d.kind = match (share < 0.0, e) {
                 (true, 0.0) => Kind::Dead,
@@ -105,7 +110,7 @@ impl Detector {
     /// After a declaration at `t`: the next test waits `settle`; its window may reach
     /// back over the change, except when a thruster was switched off (`fresh`): the
     /// others' commands then jump, and the observer's transient is not a fault.
-    fn settle_after(&mut self, t: f64, fresh: bool) {
+    pub(super) fn settle_after(&mut self, t: f64, fresh: bool) {
         self.test_after = if fresh {
             t + self.cfg.settle
         } else {

@@ -52,6 +52,13 @@
 //! (dead, removed from the allocation) is never commanded again, so its recovery
 //! cannot be observed: `reset` restores it.
 //!
+//! # Active probing (experimental, off by default)
+//! With `probe_amplitude` > 0 the allocation adds a null-space sinusoid (`probe`): a
+//! fault then shows whatever its thruster carries, and the thrusters of a group get
+//! different signals. A group's fault is still declared for the group by the change
+//! test, which leaves the group alone for `resolve_time` while the share test
+//! (`share`) names the thruster.
+//!
 //! Pure code: time, the measurement and the thrusts come in as arguments; no
 //! allocation after construction.
 
@@ -67,9 +74,12 @@ use crate::control::{Bandwidth, Observer};
 mod config;
 mod glr;
 mod known;
+mod probe;
+mod share;
 
 pub use config::FdiConfig;
 use glr::{Filter3, basis};
+pub use probe::Probe;
 
 /// Largest window (samples).
 pub const MAX_SAMPLES: usize = 128;
@@ -138,6 +148,11 @@ pub struct Detector {
     known: [Filter3; THRUSTERS],
     filtered: [Filter3; THRUSTERS],
     e_hat: Vector6,
+    onset_of: [f64; THRUSTERS],
+    probe: Probe,
+    share_pending: Option<share::Share>,
+    now: f64,
+    resolving_until: f64,
     n: usize,
     len: usize,
     head: usize,
@@ -190,6 +205,11 @@ impl Detector {
             known: [Filter3::default(); THRUSTERS],
             filtered: [Filter3::default(); THRUSTERS],
             e_hat: Vector6::repeat(1.0),
+            onset_of: [f64::NEG_INFINITY; THRUSTERS],
+            probe: Probe::new(&b, &Vector6::zeros(), 0.0, 1.0),
+            share_pending: None,
+            now: f64::NEG_INFINITY,
+            resolving_until: f64::NEG_INFINITY,
             n,
             len: 0,
             head: 0,
@@ -207,6 +227,7 @@ impl Detector {
             events: VecDeque::with_capacity(16),
         };
         det.q = basis(n, cfg.degree);
+        det.update_probe();
         det
     }
 
@@ -248,6 +269,8 @@ impl Detector {
     pub fn reset(&mut self) {
         self.e_hat = Vector6::repeat(1.0);
         self.pending = None;
+        self.share_pending = None;
+        self.update_probe();
     }
 
     /// Starts over after a pause (arming, a gap): the window refills and the warm-up
@@ -261,6 +284,7 @@ impl Detector {
     fn restart_window(&mut self, t: f64) {
         self.len = 0;
         self.pending = None;
+        self.share_pending = None;
         self.test_after = t + self.cfg.settle;
     }
 
@@ -282,6 +306,7 @@ impl Detector {
     /// thrusts with their lag): its residual holds every fault, known or not, as
     /// `(e_k - 1) f_k B_k`; the known part is taken out at test time.
     pub fn step(&mut self, t: f64, y: &Vector4, dt: f64) {
+        self.now = t;
         // The thrust the thrusters produced over the last `dt` (commanded after the
         // previous measurement) follows the command with their lag.
         for k in 0..THRUSTERS {
@@ -347,6 +372,11 @@ impl Detector {
     }
 
     fn test(&mut self, t: f64) {
+        if self.resolving_until.is_finite() && t >= self.resolving_until {
+            // The share test's time is up: the group is tested like any thruster.
+            self.resolving_until = f64::NEG_INFINITY;
+            self.update_probe();
+        }
         let h = self.cfg.sample_period;
         let n = self.n;
         let glr::Evaluation {
@@ -354,6 +384,7 @@ impl Detector {
             change,
             onset,
             ms,
+            share,
         } = self.evaluate();
         let best = (0..THRUSTERS)
             .max_by(|&i, &j| stat[i].total_cmp(&stat[j]))
@@ -396,6 +427,7 @@ impl Detector {
                     return;
                 }
             }
+            self.take_share(t, share);
             return;
         }
         let close =

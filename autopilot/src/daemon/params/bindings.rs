@@ -67,6 +67,7 @@ pub(super) fn read(s: &Settings, b: Binding) -> f64 {
         Binding::FdEnable => f64::from(u8::from(s.fdi.enabled)),
         Binding::FdRealloc => f64::from(u8::from(s.fdi.reallocate)),
         Binding::FdThresh => s.fdi.threshold,
+        Binding::FdProbe => s.fdi.probe,
         Binding::FdReset => 0.0,
     }
 }
@@ -136,6 +137,7 @@ pub(super) fn write(s: &mut Settings, b: Binding, v: f64) {
         Binding::FdEnable => s.fdi.enabled = v != 0.0,
         Binding::FdRealloc => s.fdi.reallocate = v != 0.0,
         Binding::FdThresh => s.fdi.threshold = v,
+        Binding::FdProbe => s.fdi.probe = v,
         Binding::FdReset => s.fdi.reset = v != 0.0,
     }
 }

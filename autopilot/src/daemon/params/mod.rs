@@ -60,6 +60,8 @@ pub struct FdiSettings {
     pub threshold: f64,
     /// FD_RESET written 1: forget the faults (reads 0).
     pub reset: bool,
+    /// FD_PROBE: peak thrust of the null-space probe per thruster (N, 0 = off).
+    pub probe: f64,
 }
 
 impl Settings {
@@ -80,6 +82,7 @@ impl Settings {
                 reallocate: c.file.fdi.reallocate,
                 threshold: c.fdi.threshold,
                 reset: false,
+                probe: c.fdi.probe_amplitude,
             },
         }
     }
@@ -162,6 +165,7 @@ pub(super) enum Binding {
     FdRealloc,
     FdThresh,
     FdReset,
+    FdProbe,
 }
 
 /// A parameter definition.
@@ -394,6 +398,7 @@ impl Params {
             ("MIS_MAX_DEPTH", 0.1, 11_000.0, B::MaxDepth),
             ("MIS_MAX_DIST", 1.0, 100_000.0, B::MaxDistance),
             ("FD_THRESH", 0.01, 1e6, B::FdThresh),
+            ("FD_PROBE", 0.0, 20.0, B::FdProbe),
         ] {
             add(id.into(), Real32, min, max, b);
         }

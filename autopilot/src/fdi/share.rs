@@ -1,0 +1,201 @@
+//! With the probe on: which thruster of a group of parallel columns lost the thrust.
+//!
+//! A fault in a group (the two vertical thrusters) is first declared for the group,
+//! its loss shared equally. The probe drives the group's thrusters in opposite
+//! directions, so the residual left by that belief tells how the loss is really shared:
+//! with `e_a - d` and `e_b + d` instead of the equal shares, it holds
+//! `d (B_b F_w[f_b] - B_a F_w[f_a])` since the fault's onset, mostly the probe's part,
+//! which the change test does not look for (and, until this test has spoken, the change
+//! test leaves the group alone: a step test sees less than a period of the probe after
+//! an onset, and a half-period shift of the onset flips its sign). This test fits `d`
+//! against the change test's background and moves the loss when it is significant.
+
+// Index loops over samples and channels mirror the equations.
+#![allow(clippy::needless_range_loop)]
+
+use model::{DOF, THRUSTERS};
+
+use super::{Detector, Diagnosis, Kind, MAX_SAMPLES};
+
+/// The best redistribution within a group.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Share {
+    /// The thruster that loses effectiveness ...
+    pub from: usize,
+    /// ... and the one that gets it back.
+    pub to: usize,
+    /// By how much (> 0).
+    pub delta: f64,
+    /// Its statistic.
+    pub stat: f64,
+    /// Tests in a row that agreed.
+    pub count: usize,
+}
+
+impl Detector {
+    /// Thruster `k` belongs to a group whose loss the share test is sorting out: the
+    /// probe on, within `resolve_time` of the group's declaration, every member still
+    /// believed partly working (none switched off or back to health).
+    pub(super) fn unresolved(&self, k: usize) -> bool {
+        let g = self.groups[k];
+        self.cfg.probe_amplitude > 0.0
+            && g.count_ones() > 1
+            && self.now < self.resolving_until
+            && g & (1 << k) != 0
+            && (0..THRUSTERS)
+                .filter(|j| g & (1 << j) != 0)
+                .all(|j| self.e_hat[j] > 0.0 && self.e_hat[j] < 1.0)
+    }
+
+    /// The share test over the window: `rt` is the residual without its background,
+    /// `g` the model-error regressor (orthonormal to the polynomial), as in the change
+    /// test.
+    pub(super) fn share_test(
+        &self,
+        rt: &[[f64; DOF]; MAX_SAMPLES],
+        g: &[[f64; DOF]; MAX_SAMPLES],
+    ) -> Option<Share> {
+        let n = self.n;
+        let mut best: Option<Share> = None;
+        let mut ua = [0.0; MAX_SAMPLES];
+        let mut ub = [0.0; MAX_SAMPLES];
+        for a in 0..THRUSTERS {
+            if !self.unresolved(a) {
+                continue;
+            }
+            for b in a + 1..THRUSTERS {
+                if self.groups[a] & (1 << b) == 0 {
+                    continue;
+                }
+                let (ea, eb) = (self.e_hat[a], self.e_hat[b]);
+                let onset = self.onset_of[a].max(self.onset_of[b]);
+                self.onset_response(a, onset, &mut ua);
+                self.onset_response(b, onset, &mut ub);
+                // x_c = B_cb u_b - B_ca u_a without its background: d's regressor; with
+                // the common mode m_c = B_ca u_a + B_cb u_b fitted beside it (the group's
+                // total loss is known only to the accuracy of its declaration, and a few
+                // per cent of a large thrust would swamp the probe's part).
+                let (mut sxx, mut sxm, mut smm, mut nx, mut nm) = (0.0, 0.0, 0.0, 0.0, 0.0);
+                for c in 0..DOF {
+                    if self.b[(c, a)] == 0.0 && self.b[(c, b)] == 0.0 {
+                        continue;
+                    }
+                    let mut x = [0.0; MAX_SAMPLES];
+                    let mut m = [0.0; MAX_SAMPLES];
+                    for j in 0..n {
+                        let i = self.at(j);
+                        x[j] = self.b[(c, b)] * ub[i] - self.b[(c, a)] * ua[i];
+                        m[j] = self.b[(c, b)] * ub[i] + self.b[(c, a)] * ua[i];
+                    }
+                    let vx = self.without_background(&x, g, c);
+                    let vm = self.without_background(&m, g, c);
+                    let w = self.weight[c];
+                    for j in 0..n {
+                        sxx += w * vx[j] * vx[j];
+                        sxm += w * vx[j] * vm[j];
+                        smm += w * vm[j] * vm[j];
+                        nx += w * vx[j] * rt[j][c];
+                        nm += w * vm[j] * rt[j][c];
+                    }
+                }
+                // d's part beyond the common mode (Schur complement).
+                let (num, den) = if smm > 1e-12 {
+                    (nx - sxm / smm * nm, sxx - sxm * sxm / smm)
+                } else {
+                    (nx, sxx)
+                };
+                if den <= 1e-12 {
+                    continue;
+                }
+                // e_a - d and e_b + d, both within 0..1.
+                let d = (num / den).clamp((ea - 1.0).max(-eb), ea.min(1.0 - eb));
+                let (from, to, delta) = if d >= 0.0 { (a, b, d) } else { (b, a, -d) };
+                let stat = num * num / den;
+                if best.is_none_or(|s| stat > s.stat) {
+                    best = Some(Share {
+                        from,
+                        to,
+                        delta,
+                        stat,
+                        count: 1,
+                    });
+                }
+            }
+        }
+        best
+    }
+
+    /// `x` (the newest `n` samples) less its projection on the polynomial background
+    /// and on channel `c`'s model-error regressor `g`.
+    fn without_background(
+        &self,
+        x: &[f64; MAX_SAMPLES],
+        g: &[[f64; DOF]; MAX_SAMPLES],
+        c: usize,
+    ) -> [f64; MAX_SAMPLES] {
+        let n = self.n;
+        let mut p = [0.0; 5];
+        for j in 0..n {
+            for m in 0..4 {
+                p[m] += self.q[j][m] * x[j];
+            }
+            p[4] += g[j][c] * x[j];
+        }
+        let mut v = [0.0; MAX_SAMPLES];
+        for j in 0..n {
+            v[j] = x[j] - (0..4).map(|m| self.q[j][m] * p[m]).sum::<f64>() - g[j][c] * p[4];
+        }
+        v
+    }
+
+    /// Takes the share test's result `s` (None: no group to sort out) at `t` (s):
+    /// moves the loss after `confirm` agreeing significant tests.
+    pub(super) fn take_share(&mut self, t: f64, s: Option<Share>) {
+        let Some(mut s) =
+            s.filter(|s| s.stat >= self.cfg.threshold && 2.0 * s.delta >= self.cfg.min_change)
+        else {
+            self.share_pending = None;
+            return;
+        };
+        if let Some(p) = self.share_pending {
+            if p.from == s.from && p.to == s.to {
+                s.count = p.count + 1;
+            }
+        }
+        self.share_pending = Some(s);
+        if s.count < self.cfg.confirm {
+            return;
+        }
+        self.share_pending = None;
+        let onset = self.onset_of[s.from].max(self.onset_of[s.to]);
+        let mut e_from = self.e_hat[s.from] - s.delta;
+        if e_from < self.cfg.dead_below {
+            e_from = 0.0;
+        }
+        // The group's total is what its declaration measured: what `from` loses, `to`
+        // gets (also when `from` is taken as dead).
+        let e_to = (self.e_hat[s.to] + self.e_hat[s.from] - e_from).min(1.0);
+        self.known_change(s.from, e_from - self.e_hat[s.from], onset);
+        self.known_change(s.to, e_to - self.e_hat[s.to], onset);
+        self.e_hat[s.from] = e_from;
+        self.e_hat[s.to] = e_to;
+        self.update_probe();
+        let d = Diagnosis {
+            kind: if e_from == 0.0 {
+                Kind::Dead
+            } else {
+                Kind::Fault
+            },
+            thrusters: 1 << s.from,
+            effectiveness: e_from,
+            onset,
+            at: t,
+            statistic: s.stat,
+        };
+        if self.events.len() < self.events.capacity() {
+            self.events.push_back(d);
+        }
+        self.pending = None;
+        self.settle_after(t, e_from == 0.0);
+    }
+}
