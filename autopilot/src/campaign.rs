@@ -72,20 +72,28 @@ pub fn fault_cases(seeds: &[u64]) -> Vec<Case> {
     out
 }
 
+impl Case {
+    /// A fault-free run at disturbance scale `scale`, uncertainty `uncertainty`, noise
+    /// seed `seed`.
+    pub fn healthy(scale: f64, uncertainty: f64, seed: u64) -> Self {
+        Case {
+            thruster: None,
+            loss: 0.0,
+            fault_time: f64::INFINITY,
+            scale,
+            uncertainty,
+            seed,
+        }
+    }
+}
+
 /// Every fault-free case for `seeds`.
 pub fn healthy_cases(seeds: &[u64]) -> Vec<Case> {
     let mut out = Vec::new();
     for &seed in seeds {
         for &scale in &SCALES {
             for &uncertainty in &UNCERTAINTIES {
-                out.push(Case {
-                    thruster: None,
-                    loss: 0.0,
-                    fault_time: f64::INFINITY,
-                    scale,
-                    uncertainty,
-                    seed,
-                });
+                out.push(Case::healthy(scale, uncertainty, seed));
             }
         }
     }

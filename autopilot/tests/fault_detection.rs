@@ -112,14 +112,7 @@ fn the_probe_tells_the_heave_pair_apart() {
 fn the_probe_raises_no_false_alarm_and_leaves_tracking_alone() {
     let (base, spec, cfg) = setup();
     for (scale, uncertainty) in [(300.0, 0.0), (50.0, -0.3)] {
-        let c = Case {
-            thruster: None,
-            loss: 0.0,
-            fault_time: f64::INFINITY,
-            scale,
-            uncertainty,
-            seed: 8,
-        };
+        let c = Case::healthy(scale, uncertainty, 8);
         let quiet = run_case(&base, &spec, &cfg, &c, true);
         let o = run_case(&base, &spec, &probing(&cfg, 10.0), &c, true);
         assert!(o.diagnoses.is_empty(), "{c:?}: {:?}", o.diagnoses);
@@ -135,14 +128,7 @@ fn the_probe_raises_no_false_alarm_and_leaves_tracking_alone() {
 fn no_false_alarm_in_fault_free_storms() {
     let (base, spec, cfg) = setup();
     for (scale, uncertainty) in [(300.0, 0.0), (300.0, -0.3), (50.0, -0.3)] {
-        let c = Case {
-            thruster: None,
-            loss: 0.0,
-            fault_time: f64::INFINITY,
-            scale,
-            uncertainty,
-            seed: 7,
-        };
+        let c = Case::healthy(scale, uncertainty, 7);
         let o = run_case(&base, &spec, &cfg, &c, true);
         assert!(o.diagnoses.is_empty(), "{c:?}: {:?}", o.diagnoses);
         assert!(

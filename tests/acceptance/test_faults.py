@@ -84,7 +84,9 @@ def test_scenario_fault_is_named_within_a_second_and_flown_around(stack, tmp_pat
     check(named, eff3, health, status, truth, expect_eff=0.25, gcs_texts=gcs.texts)
 
 
-def test_fault_injected_at_run_time_by_mav_cmd_inject_failure(stack, tmp_path):
+def current_dive_with_command_link(stack, tmp_path):
+    """The fault dive without its scenario fault, plant-sim's command link open: the
+    truth CSV path, the plant, the ground station and the command connection."""
     truth = tmp_path / "truth.csv"
     text = (CONFIG / "scenarios" / "fault_dive.toml").read_text()
     scenario = write_scenario(tmp_path, "current_dive", base="fault_dive.toml",
@@ -93,6 +95,11 @@ def test_fault_injected_at_run_time_by_mav_cmd_inject_failure(stack, tmp_path):
                                                 "--command", "udpin:127.0.0.1:0"))
     port = int(plant.wait_line(r"command link on udpin:127\.0\.0\.1:(\d+)").group(1))
     cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=250, source_component=190)
+    return truth, plant, gcs, cmd
+
+
+def test_fault_injected_at_run_time_by_mav_cmd_inject_failure(stack, tmp_path):
+    truth, plant, gcs, cmd = current_dive_with_command_link(stack, tmp_path)
     dive(gcs)
     gcs.wait_sim_time(FAULT_T - 0.15)
     # Thruster 3 off: FAILURE_UNIT_SYSTEM_MOTOR, FAILURE_TYPE_OFF, instance 3.
@@ -112,17 +119,6 @@ def test_fault_injected_at_run_time_by_mav_cmd_inject_failure(stack, tmp_path):
     assert not health[-1] and status[-1] == M.MAV_STATE_CRITICAL
     assert station_excursion(truth, injected - 0.5, injected + 10) <= STATION_BOUND
 
-
-def current_dive_with_command_link(stack, tmp_path):
-    truth = tmp_path / "truth.csv"
-    text = (CONFIG / "scenarios" / "fault_dive.toml").read_text()
-    scenario = write_scenario(tmp_path, "current_dive", base="fault_dive.toml",
-                              replace=[(text[text.index("[[faults]]"):], "")])
-    plant, _, gcs = stack(scenario, plant_args=("--speed", str(SPEED), "--truth", str(truth),
-                                                "--command", "udpin:127.0.0.1:0"))
-    port = int(plant.wait_line(r"command link on udpin:127\.0\.0\.1:(\d+)").group(1))
-    cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=250, source_component=190)
-    return truth, plant, gcs, cmd
 
 
 def test_with_the_probe_a_dead_vertical_thruster_is_told_from_its_twin(stack, tmp_path):
