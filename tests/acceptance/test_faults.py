@@ -98,17 +98,22 @@ def current_dive_with_command_link(stack, tmp_path):
     return truth, plant, gcs, cmd
 
 
+def switch_off(cmd, plant, motor):
+    """Switches thruster `motor` (from 1) off at run time (MAV_CMD_INJECT_FAILURE:
+    FAILURE_UNIT_SYSTEM_MOTOR, FAILURE_TYPE_OFF) and returns the simulation time of the
+    injection, which plant-sim prints."""
+    cmd.mav.command_long_send(1, 197, M.MAV_CMD_INJECT_FAILURE, 0,
+                              M.FAILURE_UNIT_SYSTEM_MOTOR, M.FAILURE_TYPE_OFF, motor, 0, 0, 0, 0)
+    ack = cmd.recv_match(type="COMMAND_ACK", blocking=True, timeout=5)
+    assert ack is not None and ack.result == M.MAV_RESULT_ACCEPTED, ack
+    return float(plant.wait_line(r"fault injected at t=([\d.]+) s").group(1))
+
+
 def test_fault_injected_at_run_time_by_mav_cmd_inject_failure(stack, tmp_path):
     truth, plant, gcs, cmd = current_dive_with_command_link(stack, tmp_path)
     dive(gcs)
     gcs.wait_sim_time(FAULT_T - 0.15)
-    # Thruster 3 off: FAILURE_UNIT_SYSTEM_MOTOR, FAILURE_TYPE_OFF, instance 3.
-    cmd.mav.command_long_send(1, 197, M.MAV_CMD_INJECT_FAILURE, 0,
-                              M.FAILURE_UNIT_SYSTEM_MOTOR, M.FAILURE_TYPE_OFF, 3, 0, 0, 0, 0)
-    ack = cmd.recv_match(type="COMMAND_ACK", blocking=True, timeout=5)
-    assert ack is not None and ack.result == M.MAV_RESULT_ACCEPTED, ack
-    # plant-sim prints the simulation time of the injection.
-    injected = float(plant.wait_line(r"fault injected at t=([\d.]+) s").group(1))
+    injected = switch_off(cmd, plant, 3)
     named, eff3, health, status = watch(gcs, injected + 10, injected)
     plant.stop()
     assert named is not None, f"no STATUSTEXT naming thruster 3: {gcs.texts}"
@@ -120,19 +125,13 @@ def test_fault_injected_at_run_time_by_mav_cmd_inject_failure(stack, tmp_path):
     assert station_excursion(truth, injected - 0.5, injected + 10) <= STATION_BOUND
 
 
-
 def test_with_the_probe_a_dead_vertical_thruster_is_told_from_its_twin(stack, tmp_path):
     truth, plant, gcs, cmd = current_dive_with_command_link(stack, tmp_path)
     ack = gcs.set_param("FD_PROBE", 8.0)
     assert abs(ack.param_value - 8.0) < 1e-6, ack
     dive(gcs)
     gcs.wait_sim_time(FAULT_T - 0.15)
-    # Thruster 6 (vertical left) off.
-    cmd.mav.command_long_send(1, 197, M.MAV_CMD_INJECT_FAILURE, 0,
-                              M.FAILURE_UNIT_SYSTEM_MOTOR, M.FAILURE_TYPE_OFF, 6, 0, 0, 0, 0)
-    ack = cmd.recv_match(type="COMMAND_ACK", blocking=True, timeout=5)
-    assert ack is not None and ack.result == M.MAV_RESULT_ACCEPTED, ack
-    injected = float(plant.wait_line(r"fault injected at t=([\d.]+) s").group(1))
+    injected = switch_off(cmd, plant, 6)  # vertical left
     texts, eff = [], {}
     deadline = time.time() + 10 / SPEED + 30
     while time.time() < deadline:

@@ -60,11 +60,6 @@ impl Autopilot {
         *self.fdi.last_test()
     }
 
-    /// The fault detector (diagnostics).
-    pub fn detector(&self) -> &crate::fdi::Detector {
-        &self.fdi
-    }
-
     /// The effectiveness believed for each thruster (0..1).
     pub fn thruster_effectiveness(&self) -> Vector6 {
         *self.fdi.effectiveness()

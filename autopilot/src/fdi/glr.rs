@@ -20,6 +20,29 @@ pub(super) struct Evaluation {
 }
 
 impl Detector {
+    /// `x` (the newest `n` samples) less its projection on the polynomial background
+    /// and on channel `c`'s model-error regressor `g`.
+    pub(super) fn without_background(
+        &self,
+        x: &[f64; MAX_SAMPLES],
+        g: &[[f64; DOF]; MAX_SAMPLES],
+        c: usize,
+    ) -> [f64; MAX_SAMPLES] {
+        let n = self.n;
+        let mut p = [0.0; 5];
+        for j in 0..n {
+            for m in 0..4 {
+                p[m] += self.q[j][m] * x[j];
+            }
+            p[4] += g[j][c] * x[j];
+        }
+        let mut v = [0.0; MAX_SAMPLES];
+        for j in 0..n {
+            v[j] = x[j] - (0..4).map(|m| self.q[j][m] * p[m]).sum::<f64>() - g[j][c] * p[4];
+        }
+        v
+    }
+
     /// Evaluates the window (the newest `n` samples).
     pub(super) fn evaluate(&mut self) -> Evaluation {
         let n = self.n;
@@ -64,17 +87,10 @@ impl Detector {
         let mut rt = [[0.0; DOF]; MAX_SAMPLES];
         let mut ms = Vector4::zeros();
         for c in 0..DOF {
-            let mut p = [0.0; 5];
-            for j in 0..n {
-                let v = rc[j][c];
-                for m in 0..4 {
-                    p[m] += self.q[j][m] * v;
-                }
-                p[4] += g[j][c] * v;
-            }
+            let x = std::array::from_fn(|j| rc[j][c]);
+            let v = self.without_background(&x, &g, c);
             for (j, row) in rt.iter_mut().enumerate().take(n) {
-                let v = rc[j][c];
-                row[c] = v - (0..4).map(|m| self.q[j][m] * p[m]).sum::<f64>() - g[j][c] * p[4];
+                row[c] = v[j];
                 ms[c] += row[c] * row[c] / n as f64;
             }
             let floor = self.cfg.sigma[c] * self.cfg.sigma[c];

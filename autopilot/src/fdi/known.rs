@@ -100,21 +100,22 @@ impl Detector {
                 _ => Kind::Fault,
             };
         }
+        self.emit(d);
+    }
+
+    /// Queues the declaration `d` and lets the tests settle: the next waits `settle`;
+    /// its window may reach back over the change, except when a thruster was switched
+    /// off (the others' commands then jump, and the observer's transient is not a
+    /// fault).
+    pub(super) fn emit(&mut self, d: Diagnosis) {
         if self.events.len() < self.events.capacity() {
             self.events.push_back(d);
         }
         self.pending = None;
-        self.settle_after(t, d.kind == Kind::Dead);
-    }
-
-    /// After a declaration at `t`: the next test waits `settle`; its window may reach
-    /// back over the change, except when a thruster was switched off (`fresh`): the
-    /// others' commands then jump, and the observer's transient is not a fault.
-    pub(super) fn settle_after(&mut self, t: f64, fresh: bool) {
-        self.test_after = if fresh {
-            t + self.cfg.settle
+        self.test_after = if d.kind == Kind::Dead {
+            d.at + self.cfg.settle
         } else {
-            t + self.cfg.settle - self.cfg.window
+            d.at + self.cfg.settle - self.cfg.window
         };
     }
 }

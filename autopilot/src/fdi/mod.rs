@@ -251,12 +251,6 @@ impl Detector {
         &self.e_hat
     }
 
-    /// The residual scale in use per channel (N, N m): the larger of the configured
-    /// floor and the RMS the background left in recent healthy windows.
-    pub fn residual_scale(&self) -> Vector4 {
-        Vector4::from_fn(|c, _| self.scale[c].max(self.cfg.sigma[c].powi(2)).sqrt())
-    }
-
     /// The last test's best explanation.
     pub fn last_test(&self) -> &Test {
         &self.last

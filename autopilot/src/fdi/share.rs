@@ -125,29 +125,6 @@ impl Detector {
         best
     }
 
-    /// `x` (the newest `n` samples) less its projection on the polynomial background
-    /// and on channel `c`'s model-error regressor `g`.
-    fn without_background(
-        &self,
-        x: &[f64; MAX_SAMPLES],
-        g: &[[f64; DOF]; MAX_SAMPLES],
-        c: usize,
-    ) -> [f64; MAX_SAMPLES] {
-        let n = self.n;
-        let mut p = [0.0; 5];
-        for j in 0..n {
-            for m in 0..4 {
-                p[m] += self.q[j][m] * x[j];
-            }
-            p[4] += g[j][c] * x[j];
-        }
-        let mut v = [0.0; MAX_SAMPLES];
-        for j in 0..n {
-            v[j] = x[j] - (0..4).map(|m| self.q[j][m] * p[m]).sum::<f64>() - g[j][c] * p[4];
-        }
-        v
-    }
-
     /// Takes the share test's result `s` (None: no group to sort out) at `t` (s):
     /// moves the loss after `confirm` agreeing significant tests.
     pub(super) fn take_share(&mut self, t: f64, s: Option<Share>) {
@@ -192,10 +169,6 @@ impl Detector {
             at: t,
             statistic: s.stat,
         };
-        if self.events.len() < self.events.capacity() {
-            self.events.push_back(d);
-        }
-        self.pending = None;
-        self.settle_after(t, e_from == 0.0);
+        self.emit(d);
     }
 }
