@@ -43,6 +43,10 @@ pub struct Case {
     pub uncertainty: f64,
     /// Noise seed.
     pub seed: u64,
+    /// When the disturbance is switched on (s): 0, or for fault-free runs of the
+    /// second kind a time in [5, 40] s, a step of `s (0.52, 0.52, 0.15, 0)` N (eq 32
+    /// at its start) that no thruster fault explains.
+    pub disturbance_start: f64,
 }
 
 /// Every fault case for `seeds`, fault times drawn from a generator seeded by the
@@ -63,6 +67,7 @@ pub fn fault_cases(seeds: &[u64]) -> Vec<Case> {
                             scale,
                             uncertainty,
                             seed,
+                            disturbance_start: 0.0,
                         });
                     }
                 }
@@ -83,17 +88,27 @@ impl Case {
             scale,
             uncertainty,
             seed,
+            disturbance_start: 0.0,
         }
     }
 }
 
-/// Every fault-free case for `seeds`.
+/// Every fault-free case for `seeds`: the disturbance from the start, and switched on
+/// abruptly at a time drawn in [5, 40] s (from a generator seeded by the case's place).
 pub fn healthy_cases(seeds: &[u64]) -> Vec<Case> {
     let mut out = Vec::new();
-    for &seed in seeds {
-        for &scale in &SCALES {
-            for &uncertainty in &UNCERTAINTIES {
-                out.push(Case::healthy(scale, uncertainty, seed));
+    for abrupt in [false, true] {
+        for &seed in seeds {
+            for &scale in &SCALES {
+                for &uncertainty in &UNCERTAINTIES {
+                    let mut c = Case::healthy(scale, uncertainty, seed);
+                    if abrupt {
+                        let id = out.len() as u64;
+                        let mut rng = ChaCha8Rng::seed_from_u64(seed * 1_000_003 + id);
+                        c.disturbance_start = rng.random_range(5.0..40.0);
+                    }
+                    out.push(c);
+                }
             }
         }
     }
@@ -180,7 +195,7 @@ pub fn scenario(base: &Scenario, case: &Case) -> Scenario {
     let mut s = base.clone();
     s.disturbance = plant_sim::Disturbance::Paper {
         scale: case.scale,
-        start: 0.0,
+        start: case.disturbance_start,
     };
     s.parameter_uncertainty = case.uncertainty;
     s.vehicle_true = s.vehicle_nominal.with_uncertainty(case.uncertainty);

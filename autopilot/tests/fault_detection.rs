@@ -29,6 +29,7 @@ fn case(thruster: usize, loss: f64, scale: f64, uncertainty: f64, fault_time: f6
         scale,
         uncertainty,
         seed: 1,
+        disturbance_start: 0.0,
     }
 }
 
@@ -137,5 +138,26 @@ fn no_false_alarm_in_fault_free_storms() {
             o.max_statistic_healthy,
             cfg.threshold
         );
+    }
+}
+
+#[test]
+fn a_disturbance_switched_on_abruptly_is_not_a_thruster_fault() {
+    // Eq (32) switched on at its start is a step of s (0.52, 0.52, 0.15, 0) N (earth
+    // frame): along no thruster's column. Without the consistency test it is declared
+    // (in 97 of 102 campaign runs); with it, nothing is.
+    let (base, spec, cfg) = setup();
+    let mut unchecked = cfg;
+    unchecked.consistency = 0.0;
+    for (scale, uncertainty, start) in [(200.0, 0.0, 15.0), (300.0, -0.3, 27.6), (50.0, -0.3, 6.3)]
+    {
+        let mut c = Case::healthy(scale, uncertainty, 106);
+        c.disturbance_start = start;
+        let o = run_case(&base, &spec, &cfg, &c, true);
+        assert!(o.diagnoses.is_empty(), "{c:?}: {:?}", o.diagnoses);
+        if scale >= 200.0 {
+            let u = run_case(&base, &spec, &unchecked, &c, true);
+            assert!(!u.diagnoses.is_empty(), "{c:?}: the test would not fail");
+        }
     }
 }

@@ -41,6 +41,9 @@ def fly(gcs, plant, truth, items, t_limit=400.0):
             break
     t_done = gcs.sim_time()
     gcs.wait("STATUSTEXT", lambda s: "Mission complete" in s.text)
+    # No thruster is faulty: the fault detector must not say otherwise (a disturbance
+    # switched on abruptly is not a thruster fault).
+    assert not [t for t in gcs.texts if t.startswith("Thruster")], gcs.texts
     cur = gcs.wait("MISSION_CURRENT")
     assert (cur.total, cur.mission_state) == (len(items), M.MISSION_STATE_COMPLETE), cur
     plant.stop()

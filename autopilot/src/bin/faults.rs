@@ -38,7 +38,8 @@ struct Cli {
     /// Peak thrust of the null-space probe (N), overriding the settings file; 0 = off.
     #[arg(long)]
     probe: Option<f64>,
-    /// Trace one case: THRUSTER(1-6),LOSS,SCALE,DELTA,SEED,FAULT_TIME.
+    /// Trace one case: THRUSTER(1-6, 0 = none),LOSS,SCALE,DELTA,SEED,FAULT_TIME (the
+    /// middle of the trace), optionally DISTURBANCE_START (s).
     #[arg(long)]
     trace: Option<String>,
 }
@@ -213,19 +214,33 @@ fn step_table(md: &mut String, f: &[Outcome]) {
 }
 
 fn healthy_table(md: &mut String, h: &[Outcome], cfg: &FdiConfig) {
-    let stats: Vec<f64> = h.iter().map(|o| o.max_statistic_healthy).collect();
     let _ = writeln!(
         md,
-        "## False alarms\n\n{} fault-free runs of {} s over the same disturbance and uncertainty \
-         grid (seeds 101..): runs with a declaration: {}; largest test statistic {:.2} (p50 \
-         {:.2}) against the threshold {}.\n",
-        h.len(),
+        "## False alarms\n\nFault-free runs of {} s over the same disturbance and uncertainty \
+         grid (seeds 101..), the disturbance there from the start or switched on abruptly at a \
+         time drawn in [5, 40] s (a step of s (0.52, 0.52, 0.15, 0) N: no thruster's column); \
+         threshold {}.\n\n| disturbance | runs | runs with a declaration | declarations | largest \
+         statistic | p50 |\n|---|---|---|---|---|---|",
         campaign::HEALTHY_DURATION,
-        h.iter().filter(|o| !o.diagnoses.is_empty()).count(),
-        quantile(&stats, 1.0).unwrap_or(0.0),
-        quantile(&stats, 0.5).unwrap_or(0.0),
         cfg.threshold
     );
+    for (label, abrupt) in [("from the start", false), ("switched on abruptly", true)] {
+        let runs: Vec<&Outcome> = h
+            .iter()
+            .filter(|o| (o.case.disturbance_start > 0.0) == abrupt)
+            .collect();
+        let stats: Vec<f64> = runs.iter().map(|o| o.max_statistic_healthy).collect();
+        let _ = writeln!(
+            md,
+            "| {label} | {} | {} | {} | {:.2} | {:.2} |",
+            runs.len(),
+            runs.iter().filter(|o| !o.diagnoses.is_empty()).count(),
+            runs.iter().map(|o| o.diagnoses.len()).sum::<usize>(),
+            quantile(&stats, 1.0).unwrap_or(0.0),
+            quantile(&stats, 0.5).unwrap_or(0.0),
+        );
+    }
+    md.push('\n');
 }
 
 fn scenario3_table(
@@ -288,6 +303,7 @@ fn outcome_json(o: &Outcome) -> serde_json::Value {
         "scale": o.case.scale,
         "uncertainty": o.case.uncertainty,
         "seed": o.case.seed,
+        "disturbance_start": o.case.disturbance_start,
         "delay": o.delay,
         "isolated": o.isolated.map(autopilot::daemon::faults::names),
         "correct": o.correct(),
@@ -317,8 +333,8 @@ fn trace(
         .split(',')
         .map(str::parse)
         .collect::<Result<_, _>>()
-        .context("--trace THRUSTER,LOSS,SCALE,DELTA,SEED,FAULT_TIME")?;
-    anyhow::ensure!(v.len() == 6, "--trace needs 6 numbers");
+        .context("--trace THRUSTER,LOSS,SCALE,DELTA,SEED,FAULT_TIME[,DISTURBANCE_START]")?;
+    anyhow::ensure!(v.len() == 6 || v.len() == 7, "--trace needs 6 or 7 numbers");
     let case = campaign::Case {
         thruster: (v[0] > 0.0).then(|| v[0] as usize - 1),
         loss: v[1],
@@ -326,6 +342,7 @@ fn trace(
         uncertainty: v[3],
         seed: v[4] as u64,
         fault_time: v[5],
+        disturbance_start: v.get(6).copied().unwrap_or(0.0),
     };
     let (o, tr) = campaign::run_case_traced(base, spec, cfg, &case, true, true);
     let k = case.thruster.unwrap_or(0);

@@ -32,6 +32,11 @@ pub struct FdiConfig {
     pub model_error_term: bool,
     /// GLR statistic above which a change is declared.
     pub threshold: f64,
+    /// A thruster's change must explain at least this fraction of what a change of
+    /// free direction (every channel its own, with the same time course) explains, less
+    /// `threshold` (0..1): an external change (a disturbance switched on, a collision)
+    /// along no thruster's column is not a thruster fault. 0 = off.
+    pub consistency: f64,
     /// Smallest effectiveness change reported (0..1).
     pub min_change: f64,
     /// Consecutive samples agreeing before a change is declared.
@@ -79,6 +84,7 @@ impl FdiConfig {
             range(&format!("sigma[{i}]"), *s, 1e-9, 1e9);
         }
         range("threshold", self.threshold, 0.0, 1e12);
+        range("consistency", self.consistency, 0.0, 1.0);
         range("min_change", self.min_change, 0.0, 1.0);
         range("confirm", self.confirm as f64, 1.0, 1000.0);
         range("dead_below", self.dead_below, 0.0, 1.0);

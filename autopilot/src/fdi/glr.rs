@@ -15,6 +15,9 @@ pub(super) struct Evaluation {
     pub change: [f64; THRUSTERS],
     pub onset: [usize; THRUSTERS],
     pub ms: Vector4,
+    /// The largest free-direction statistic of a significant change that no thruster's
+    /// column explains (0 if none): an external change.
+    pub external: f64,
     /// The best redistribution within a group (see `share`).
     pub share: Option<super::share::Share>,
 }
@@ -41,6 +44,52 @@ impl Detector {
             v[j] = x[j] - (0..4).map(|m| self.q[j][m] * p[m]).sum::<f64>() - g[j][c] * p[4];
         }
         v
+    }
+
+    /// The largest statistic, over the onsets `first..=last`, of a step of free
+    /// direction seen through the observer (every channel its own size): what an
+    /// external change explains, whatever the thrusters did.
+    fn step_statistic(
+        &self,
+        rt: &[[f64; DOF]; MAX_SAMPLES],
+        g: &[[f64; DOF]; MAX_SAMPLES],
+        first: usize,
+        last: usize,
+        a: f64,
+    ) -> f64 {
+        let n = self.n;
+        let mut best = 0.0f64;
+        for j0 in first..=last {
+            let mut filter = Filter3::default();
+            let mut uu = 0.0;
+            let mut qu = [0.0; 4];
+            let mut gu = [0.0; DOF];
+            let mut nc = [0.0; DOF];
+            for j in j0..n {
+                let y = filter.push(1.0, a);
+                uu += y * y;
+                for m in 0..4 {
+                    qu[m] += self.q[j][m] * y;
+                }
+                for c in 0..DOF {
+                    gu[c] += g[j][c] * y;
+                    nc[c] += y * rt[j][c];
+                }
+            }
+            let left = uu - qu.iter().map(|x| x * x).sum::<f64>();
+            let s: f64 = (0..DOF)
+                .map(|c| {
+                    let lc = left - gu[c] * gu[c];
+                    if lc > 1e-12 {
+                        self.weight[c] * nc[c] * nc[c] / lc
+                    } else {
+                        0.0
+                    }
+                })
+                .sum();
+            best = best.max(s);
+        }
+        best
     }
 
     /// Evaluates the window (the newest `n` samples).
@@ -101,6 +150,12 @@ impl Detector {
         let mut stat = [0.0f64; THRUSTERS];
         let mut change = [0.0f64; THRUSTERS];
         let mut onset = [0usize; THRUSTERS];
+        let mut external = 0.0f64;
+        let step = if self.cfg.consistency > 0.0 {
+            self.step_statistic(&rt, &g, first, last, a)
+        } else {
+            0.0
+        };
         for k in 0..THRUSTERS {
             let beta: f64 = (0..DOF)
                 .map(|c| self.weight[c] * self.b[(c, k)].powi(2))
@@ -111,21 +166,24 @@ impl Detector {
             }
             // A thruster believed healthy cannot get better: only losses are tested.
             let healthy = self.e_hat[k] >= 1.0;
-            let mut z = [0.0; MAX_SAMPLES];
-            for (j, zj) in z.iter_mut().enumerate().take(n) {
-                *zj = (0..DOF)
-                    .map(|c| self.weight[c] * self.b[(c, k)] * rt[j][c])
-                    .sum();
-            }
+            // The column's best fit over every onset, whatever the effectiveness it
+            // implies, and what a change of free direction explains there.
+            let mut column = (0.0f64, 0.0f64);
             for j0 in first..=last {
                 let mut filter = Filter3::default();
-                let (mut num, mut uu) = (0.0, 0.0);
+                let mut uu = 0.0;
                 let mut qu = [0.0; 4];
                 let mut gu = [0.0; DOF];
+                // Per channel, the regressor against the residual (the residual is
+                // already off the background, so the regressor's own projection on it
+                // need not be taken out here).
+                let mut nc = [0.0; DOF];
                 for j in j0..n {
                     let v = self.f[self.at(j)][k];
                     let y3 = filter.push(v, a);
-                    num += y3 * z[j];
+                    for c in 0..DOF {
+                        nc[c] += y3 * rt[j][c];
+                    }
                     uu += y3 * y3;
                     for (m, q) in qu.iter_mut().enumerate() {
                         *q += self.q[j][m] * y3;
@@ -135,13 +193,25 @@ impl Detector {
                     }
                 }
                 let left = uu - qu.iter().map(|x| x * x).sum::<f64>();
-                let den: f64 = (0..DOF)
-                    .map(|c| self.weight[c] * self.b[(c, k)].powi(2) * (left - gu[c] * gu[c]))
-                    .sum();
+                // The change along the column (`num / den`) and, for comparison, a
+                // change of free direction with the same time course (`free`: every
+                // channel its own coefficient); Cauchy-Schwarz: `s <= free`.
+                let (mut num, mut den, mut free) = (0.0, 0.0, 0.0);
+                for c in 0..DOF {
+                    let lc = left - gu[c] * gu[c];
+                    num += self.weight[c] * self.b[(c, k)] * nc[c];
+                    den += self.weight[c] * self.b[(c, k)].powi(2) * lc;
+                    if lc > 1e-12 {
+                        free += self.weight[c] * nc[c] * nc[c] / lc;
+                    }
+                }
                 if den <= 1e-12 {
                     continue;
                 }
                 let s = num * num / den;
+                if s > column.0 {
+                    column = (s, free);
+                }
                 if healthy && num > 0.0 {
                     continue;
                 }
@@ -156,12 +226,24 @@ impl Detector {
                     onset[k] = j0;
                 }
             }
+            // Something changed that this thruster's column does not explain, at its
+            // best, as well as a change of free direction (with the thruster's time
+            // course, or a step) would: not this thruster.
+            let alternative = column.1.max(step);
+            if stat[k] >= self.cfg.threshold
+                && column.0 < self.cfg.consistency * alternative - self.cfg.threshold
+            {
+                external = external.max(alternative);
+                stat[k] = 0.0;
+                change[k] = 0.0;
+            }
         }
         Evaluation {
             stat,
             change,
             onset,
             ms,
+            external,
             share: self.share_test(&rt, &g),
         }
     }

@@ -39,6 +39,17 @@
 //! tests, once its onset is `max_lag` old (the estimate then rests on the longest
 //! stretch after it).
 //!
+//! # A change no thruster explains
+//! A disturbance may change abruptly too (switched on, a collision, a snagged tether).
+//! A thruster's change is only taken as one when its column, at its best onset, explains
+//! at least `consistency` of what a change of free direction explains (every channel its
+//! own size: with the thruster's time course, or a plain step at the best onset of
+//! any), less `threshold` (the free change's extra freedom fits noise too). A
+//! significant change that no thruster passes is external: nothing is declared and the
+//! window starts over as after a declaration (the controller's reaction to it, through
+//! a model error, fades meanwhile). A change along a column (a push along a
+//! thruster's line of action) cannot be told from that thruster's fault.
+//!
 //! # What can and cannot be told apart
 //! Only the direction `B_k` (in the weighted metric) distinguishes thrusters. Columns
 //! that are parallel cannot be told apart by any residual test: in the 4-DOF model the
@@ -378,6 +389,7 @@ impl Detector {
             change,
             onset,
             ms,
+            external,
             share,
         } = self.evaluate();
         let best = (0..THRUSTERS)
@@ -399,6 +411,14 @@ impl Detector {
         };
         let significant =
             stat[best] >= self.cfg.threshold && change[best].abs() >= self.cfg.min_change;
+        if external > 0.0 && stat[best] < self.cfg.threshold {
+            // An external change (no thruster's column explains it): nothing to declare,
+            // nothing to learn the residual scale from, and the window starts over as
+            // after a declaration, so that the controller's reaction to the change
+            // (through a model error) is not tested while it fades either.
+            self.restart_window(t);
+            return;
+        }
         if !significant {
             // Learn the residual scale from healthy-looking windows only.
             let a = if self.cfg.sigma_time > 0.0 {
