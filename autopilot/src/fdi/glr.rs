@@ -46,9 +46,51 @@ impl Detector {
         v
     }
 
+    /// A change from sample `j0` on, of time course `input(j)` seen through the
+    /// observer, fitted to the residual `rt` (already off the background) per channel.
+    fn fit(
+        &self,
+        rt: &[[f64; DOF]; MAX_SAMPLES],
+        g: &[[f64; DOF]; MAX_SAMPLES],
+        j0: usize,
+        a: f64,
+        input: impl Fn(usize) -> f64,
+    ) -> Fit {
+        let mut filter = Filter3::default();
+        let mut uu = 0.0;
+        let mut qu = [0.0; 4];
+        let mut gu = [0.0; DOF];
+        let mut nc = [0.0; DOF];
+        for j in j0..self.n {
+            let y = filter.push(input(j), a);
+            uu += y * y;
+            for m in 0..4 {
+                qu[m] += self.q[j][m] * y;
+            }
+            for c in 0..DOF {
+                gu[c] += g[j][c] * y;
+                nc[c] += y * rt[j][c];
+            }
+        }
+        let left = uu - qu.iter().map(|x| x * x).sum::<f64>();
+        Fit {
+            left: std::array::from_fn(|c| left - gu[c] * gu[c]),
+            dot: nc,
+        }
+    }
+
+    /// The statistic of `fit` with every channel its own coefficient (a change of
+    /// free direction).
+    fn free_statistic(&self, fit: &Fit) -> f64 {
+        (0..DOF)
+            .filter(|&c| fit.left[c] > 1e-12)
+            .map(|c| self.weight[c] * fit.dot[c] * fit.dot[c] / fit.left[c])
+            .sum()
+    }
+
     /// The largest statistic, over the onsets `first..=last`, of a step of free
-    /// direction seen through the observer (every channel its own size): what an
-    /// external change explains, whatever the thrusters did.
+    /// direction seen through the observer: what an external change explains, whatever
+    /// the thrusters did.
     fn step_statistic(
         &self,
         rt: &[[f64; DOF]; MAX_SAMPLES],
@@ -57,39 +99,9 @@ impl Detector {
         last: usize,
         a: f64,
     ) -> f64 {
-        let n = self.n;
-        let mut best = 0.0f64;
-        for j0 in first..=last {
-            let mut filter = Filter3::default();
-            let mut uu = 0.0;
-            let mut qu = [0.0; 4];
-            let mut gu = [0.0; DOF];
-            let mut nc = [0.0; DOF];
-            for j in j0..n {
-                let y = filter.push(1.0, a);
-                uu += y * y;
-                for m in 0..4 {
-                    qu[m] += self.q[j][m] * y;
-                }
-                for c in 0..DOF {
-                    gu[c] += g[j][c] * y;
-                    nc[c] += y * rt[j][c];
-                }
-            }
-            let left = uu - qu.iter().map(|x| x * x).sum::<f64>();
-            let s: f64 = (0..DOF)
-                .map(|c| {
-                    let lc = left - gu[c] * gu[c];
-                    if lc > 1e-12 {
-                        self.weight[c] * nc[c] * nc[c] / lc
-                    } else {
-                        0.0
-                    }
-                })
-                .sum();
-            best = best.max(s);
-        }
-        best
+        (first..=last)
+            .map(|j0| self.free_statistic(&self.fit(rt, g, j0, a, |_| 1.0)))
+            .fold(0.0, f64::max)
     }
 
     /// Evaluates the window (the newest `n` samples).
@@ -150,12 +162,9 @@ impl Detector {
         let mut stat = [0.0f64; THRUSTERS];
         let mut change = [0.0f64; THRUSTERS];
         let mut onset = [0usize; THRUSTERS];
-        let mut external = 0.0f64;
-        let step = if self.cfg.consistency > 0.0 {
-            self.step_statistic(&rt, &g, first, last, a)
-        } else {
-            0.0
-        };
+        // Per thruster, the column's best fit over every onset, whatever the
+        // effectiveness it implies, and what a change of free direction explains there.
+        let mut column = [(0.0f64, 0.0f64); THRUSTERS];
         for k in 0..THRUSTERS {
             let beta: f64 = (0..DOF)
                 .map(|c| self.weight[c] * self.b[(c, k)].powi(2))
@@ -166,51 +175,23 @@ impl Detector {
             }
             // A thruster believed healthy cannot get better: only losses are tested.
             let healthy = self.e_hat[k] >= 1.0;
-            // The column's best fit over every onset, whatever the effectiveness it
-            // implies, and what a change of free direction explains there.
-            let mut column = (0.0f64, 0.0f64);
             for j0 in first..=last {
-                let mut filter = Filter3::default();
-                let mut uu = 0.0;
-                let mut qu = [0.0; 4];
-                let mut gu = [0.0; DOF];
-                // Per channel, the regressor against the residual (the residual is
-                // already off the background, so the regressor's own projection on it
-                // need not be taken out here).
-                let mut nc = [0.0; DOF];
-                for j in j0..n {
-                    let v = self.f[self.at(j)][k];
-                    let y3 = filter.push(v, a);
-                    for c in 0..DOF {
-                        nc[c] += y3 * rt[j][c];
-                    }
-                    uu += y3 * y3;
-                    for (m, q) in qu.iter_mut().enumerate() {
-                        *q += self.q[j][m] * y3;
-                    }
-                    for (c, gc) in gu.iter_mut().enumerate() {
-                        *gc += g[j][c] * y3;
-                    }
-                }
-                let left = uu - qu.iter().map(|x| x * x).sum::<f64>();
+                let fit = self.fit(&rt, &g, j0, a, |j| self.f[self.at(j)][k]);
                 // The change along the column (`num / den`) and, for comparison, a
-                // change of free direction with the same time course (`free`: every
-                // channel its own coefficient); Cauchy-Schwarz: `s <= free`.
-                let (mut num, mut den, mut free) = (0.0, 0.0, 0.0);
+                // change of free direction with the same time course (`free`);
+                // Cauchy-Schwarz: `s <= free`.
+                let (mut num, mut den) = (0.0, 0.0);
                 for c in 0..DOF {
-                    let lc = left - gu[c] * gu[c];
-                    num += self.weight[c] * self.b[(c, k)] * nc[c];
-                    den += self.weight[c] * self.b[(c, k)].powi(2) * lc;
-                    if lc > 1e-12 {
-                        free += self.weight[c] * nc[c] * nc[c] / lc;
-                    }
+                    num += self.weight[c] * self.b[(c, k)] * fit.dot[c];
+                    den += self.weight[c] * self.b[(c, k)].powi(2) * fit.left[c];
                 }
+                let free = self.free_statistic(&fit);
                 if den <= 1e-12 {
                     continue;
                 }
                 let s = num * num / den;
-                if s > column.0 {
-                    column = (s, free);
+                if s > column[k].0 {
+                    column[k] = (s, free);
                 }
                 if healthy && num > 0.0 {
                     continue;
@@ -226,16 +207,22 @@ impl Detector {
                     onset[k] = j0;
                 }
             }
-            // Something changed that this thruster's column does not explain, at its
-            // best, as well as a change of free direction (with the thruster's time
-            // course, or a step) would: not this thruster.
-            let alternative = column.1.max(step);
-            if stat[k] >= self.cfg.threshold
-                && column.0 < self.cfg.consistency * alternative - self.cfg.threshold
-            {
-                external = external.max(alternative);
-                stat[k] = 0.0;
-                change[k] = 0.0;
+        }
+        // Something changed that a thruster's column does not explain, at its best, as
+        // well as a change of free direction (with the thruster's time course, or a
+        // step) would: not that thruster. The step is fitted only when needed.
+        let mut external = 0.0f64;
+        if self.cfg.consistency > 0.0 && stat.iter().any(|&s| s >= self.cfg.threshold) {
+            let step = self.step_statistic(&rt, &g, first, last, a);
+            for k in 0..THRUSTERS {
+                let alternative = column[k].1.max(step);
+                if stat[k] >= self.cfg.threshold
+                    && column[k].0 < self.cfg.consistency * alternative - self.cfg.threshold
+                {
+                    external = external.max(alternative);
+                    stat[k] = 0.0;
+                    change[k] = 0.0;
+                }
             }
         }
         Evaluation {
@@ -247,6 +234,13 @@ impl Detector {
             share: self.share_test(&rt, &g),
         }
     }
+}
+
+/// A time course fitted per channel: its energy left by the background, and its
+/// product with the residual.
+struct Fit {
+    left: [f64; DOF],
+    dot: [f64; DOF],
 }
 
 /// The observer's response to a disturbance, `w^3 / (s + w)^3`, as three first-order

@@ -11,8 +11,9 @@
 
 use model::DOF;
 
+use super::decide::Candidate;
 use super::glr::Filter3;
-use super::{Candidate, Detector, Diagnosis, Kind, MAX_SAMPLES, bits};
+use super::{Detector, Diagnosis, Kind, MAX_SAMPLES, bits};
 
 impl Detector {
     /// Thruster `k`'s thrust through the observer's filter from `onset` (s) on,
