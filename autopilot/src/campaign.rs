@@ -5,7 +5,9 @@
 //! Grid: every thruster, loss in {30, 50, 75, 100} %, fault time uniform in [5, 40] s,
 //! disturbance scale s in {50, 200, 300} (eq 32, Scenario 1's form), with and without
 //! 30 % parameter uncertainty (true = 0.7 x nominal, the paper's), several noise seeds.
-//! A fault run lasts until `HORIZON` s after the fault; a fault-free run 100 s.
+//! A fault run lasts until `HORIZON` s after the fault; a fault-free run 100 s, with
+//! the disturbance there from the start or switched on abruptly (a step no thruster's
+//! column explains).
 
 use mission::PaperTrajectory;
 use plant_sim::Scenario;

@@ -6,6 +6,7 @@ use model::{DOF, THRUSTERS, Vector4};
 use super::{Detector, Test, bits, glr};
 
 impl Detector {
+    /// Runs the test on the window ending at `t` (s) and acts on its result.
     pub(super) fn test(&mut self, t: f64) {
         if self.resolving_until.is_finite() && t >= self.resolving_until {
             // The share test's time is up: the group is tested like any thruster.
