@@ -42,7 +42,7 @@ impl Detector {
         };
         let significant =
             stat[best] >= self.cfg.threshold && change[best].abs() >= self.cfg.min_change;
-        if external > 0.0 && stat[best] < self.cfg.threshold {
+        if external && stat[best] < self.cfg.threshold {
             // An external change (no thruster's column explains it): nothing to declare,
             // nothing to learn the residual scale from, and the window starts over as
             // after a declaration, so that the controller's reaction to the change

@@ -15,9 +15,9 @@ pub(super) struct Evaluation {
     pub change: [f64; THRUSTERS],
     pub onset: [usize; THRUSTERS],
     pub ms: Vector4,
-    /// The largest free-direction statistic of a significant change that no thruster's
-    /// column explains (0 if none): an external change.
-    pub external: f64,
+    /// A significant change was seen that a thruster's column does not explain (and
+    /// that thruster's statistic was cleared): an external change.
+    pub external: bool,
     /// The best redistribution within a group (see `share`).
     pub share: Option<super::share::Share>,
 }
@@ -162,9 +162,9 @@ impl Detector {
         let mut stat = [0.0f64; THRUSTERS];
         let mut change = [0.0f64; THRUSTERS];
         let mut onset = [0usize; THRUSTERS];
-        // Per thruster, the column's best fit over every onset, whatever the
-        // effectiveness it implies, and what a change of free direction explains there.
-        let mut column = [(0.0f64, 0.0f64); THRUSTERS];
+        // Per thruster, the column's best statistic over every onset, whatever the
+        // effectiveness it implies, and the fit there (for the consistency test).
+        let mut column = [(0.0f64, Fit::default()); THRUSTERS];
         for k in 0..THRUSTERS {
             let beta: f64 = (0..DOF)
                 .map(|c| self.weight[c] * self.b[(c, k)].powi(2))
@@ -177,21 +177,18 @@ impl Detector {
             let healthy = self.e_hat[k] >= 1.0;
             for j0 in first..=last {
                 let fit = self.fit(&rt, &g, j0, a, |j| self.f[self.at(j)][k]);
-                // The change along the column (`num / den`) and, for comparison, a
-                // change of free direction with the same time course (`free`);
-                // Cauchy-Schwarz: `s <= free`.
+                // The change along the column (`num / den`).
                 let (mut num, mut den) = (0.0, 0.0);
                 for c in 0..DOF {
                     num += self.weight[c] * self.b[(c, k)] * fit.dot[c];
                     den += self.weight[c] * self.b[(c, k)].powi(2) * fit.left[c];
                 }
-                let free = self.free_statistic(&fit);
                 if den <= 1e-12 {
                     continue;
                 }
                 let s = num * num / den;
                 if s > column[k].0 {
-                    column[k] = (s, free);
+                    column[k] = (s, fit);
                 }
                 if healthy && num > 0.0 {
                     continue;
@@ -209,17 +206,18 @@ impl Detector {
             }
         }
         // Something changed that a thruster's column does not explain, at its best, as
-        // well as a change of free direction (with the thruster's time course, or a
-        // step) would: not that thruster. The step is fitted only when needed.
-        let mut external = 0.0f64;
+        // well as a change of free direction (with the thruster's time course there, or
+        // a step) would (Cauchy-Schwarz: never better): not that thruster. Fitted only
+        // when a statistic passes the threshold.
+        let mut external = false;
         if self.cfg.consistency > 0.0 && stat.iter().any(|&s| s >= self.cfg.threshold) {
             let step = self.step_statistic(&rt, &g, first, last, a);
             for k in 0..THRUSTERS {
-                let alternative = column[k].1.max(step);
+                let alternative = self.free_statistic(&column[k].1).max(step);
                 if stat[k] >= self.cfg.threshold
                     && column[k].0 < self.cfg.consistency * alternative - self.cfg.threshold
                 {
-                    external = external.max(alternative);
+                    external = true;
                     stat[k] = 0.0;
                     change[k] = 0.0;
                 }
@@ -238,6 +236,7 @@ impl Detector {
 
 /// A time course fitted per channel: its energy left by the background, and its
 /// product with the residual.
+#[derive(Debug, Clone, Copy, Default)]
 struct Fit {
     left: [f64; DOF],
     dot: [f64; DOF],
