@@ -14,6 +14,7 @@ pub mod campaign;
 pub mod control;
 pub mod daemon;
 pub mod fdi;
+pub mod gate;
 pub mod paper;
 pub mod pool;
 pub mod sim;

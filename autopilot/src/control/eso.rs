@@ -110,6 +110,25 @@ impl Observer {
         self.vehicle.earth_drift(self.est.pos[3], &self.est.vel)
     }
 
+    /// The measurement expected `dt` (s) after the last update under the earth-frame
+    /// acceleration `u` (m/s^2, rad/s^2): the a-priori `y_hat` the next update compares
+    /// with (the last estimate before the first measurement).
+    #[inline]
+    pub fn predict(&self, u: &Vector4, dt: f64) -> Vector4 {
+        let e = &self.est;
+        if !self.started {
+            return e.pos;
+        }
+        let acc = e.disturbance + self.vehicle.earth_drift(e.pos[3], &e.vel) + u;
+        e.pos + e.vel * dt + acc * (0.5 * dt * dt)
+    }
+
+    /// Moves the position estimate by `d` (m, rad), keeping velocity and disturbance:
+    /// the sensor's frame moved for good.
+    pub fn shift(&mut self, d: &Vector4) {
+        self.est.pos += d;
+    }
+
     /// Takes in the measurement `y` (m, rad) made `dt` (s) after the previous one;
     /// `u` is the earth-frame acceleration `M_eta^-1 tau` of the force applied over
     /// that interval (the `u` of eq 9 and 12).

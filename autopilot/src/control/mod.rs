@@ -154,6 +154,19 @@ impl Controller {
         }
     }
 
+    /// The measurement (m, rad) the observer expects `dt` (s) after its last update,
+    /// under the force applied since.
+    pub fn predicted(&self, dt: f64) -> Vector4 {
+        let psi = self.observer.estimate().pos[3];
+        let u = self.vehicle.earth_accel_of_force(psi, &self.applied);
+        self.observer.predict(&u, dt)
+    }
+
+    /// Moves the position estimate by `d` (m, rad): the sensor's frame moved for good.
+    pub fn shift(&mut self, d: &Vector4) {
+        self.observer.shift(d);
+    }
+
     /// Runs the observer only, keeping the applied force: for measurements between two
     /// control steps when the control rate is below the sensor rate.
     pub fn observe_held(&mut self, y: &Vector4, dt: f64) -> Result<Estimate, StepError> {

@@ -23,6 +23,7 @@ use model::{Frame, Vector4, Vector6, Vehicle};
 use crate::alloc::Allocator;
 use crate::control::{Controller, Output};
 use crate::fdi::Detector;
+use crate::gate::{Gate, GateSettings};
 
 use super::bridge::{Actuation, Out, Severity, Sticks, SystemState};
 use super::config::{DaemonConfig, GcsAction};
@@ -46,9 +47,11 @@ pub type LinkId = u32;
 
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Last {
+    /// Loop time (s): the measurement's time on the gate's time base.
     pub t: f64,
+    /// The measurement's own stamp (us), echoed to the plant.
     pub time_usec: u64,
-    pub y: Vector4,
+    /// Wall time it arrived.
     pub wall: Duration,
 }
 
@@ -81,6 +84,12 @@ pub struct Autopilot {
     pub(super) shaper: Option<Shaper>,
     pub(super) last: Option<Last>,
     pub(super) plant_lost: bool,
+    /// Measurement integrity (time and innovation checks).
+    pub(super) gate: Gate,
+    /// Vehicle time of the last STATUSTEXT about a refused measurement.
+    pub(super) refusal_reported: Option<f64>,
+    /// Why the last guard or the navigation failsafe tripped (EMERGENCY until armed).
+    pub(super) emergency: Option<String>,
     pub(super) converged_since: Option<f64>,
     pub(super) next_control_t: f64,
     pub(super) last_act: Option<Actuation>,
@@ -143,6 +152,9 @@ impl Autopilot {
             shaper: None,
             last: None,
             plant_lost: false,
+            gate: Gate::new(GateSettings::default()),
+            refusal_reported: None,
+            emergency: None,
             converged_since: None,
             next_control_t: 0.0,
             last_act: None,
@@ -186,7 +198,7 @@ impl Autopilot {
 
     /// HEARTBEAT's system_status as things stand.
     pub fn state(&self) -> SystemState {
-        if self.plant_lost {
+        if self.plant_lost || self.emergency.is_some() {
             SystemState::Emergency
         } else if self.gcs_failsafe || self.fault_active() {
             SystemState::Critical
@@ -419,6 +431,11 @@ impl Autopilot {
     /// The current estimate (for tests and diagnostics).
     pub fn debug_estimate(&self) -> crate::control::Estimate {
         *self.controller.estimate()
+    }
+
+    /// What the measurement gate did so far.
+    pub fn gate_counts(&self) -> crate::gate::GateCounts {
+        self.gate.counts()
     }
 
     /// Nominal thrust limits and wrench limits, for tests and reports.

@@ -298,6 +298,7 @@ impl Autopilot {
         self.armed_at = now;
         self.fdi.restart(self.vehicle_time());
         self.gcs_failsafe = false;
+        self.emergency = None;
         self.controller.reset_law();
         let t = self.vehicle_time();
         self.enter_mode(self.mode, t);

@@ -2,9 +2,10 @@
 //! setpoints, parameters, telemetry and failsafes around the control core.
 //!
 //! * [`core`], [`gcs`], [`missions`]: the logic, pure (time as arguments, outputs polled);
-//! * [`bridge`], [`outbound`], [`mission_wire`]: MAVLink messages to and from the
-//!   daemon's own types;
-//! * [`reference`], [`telemetry`], [`params`], [`modes`], [`stats`]: the parts;
+//! * [`bridge`], [`commands`], [`outbound`], [`mission_wire`]: MAVLink messages to and
+//!   from the daemon's own types;
+//! * [`reference`], [`telemetry`], [`params`], [`limits`], [`modes`], [`stats`]: the
+//!   parts;
 //! * [`run`], [`links`], [`persist`]: the I/O edge (tokio, sockets, files).
 
 pub mod bridge;
@@ -12,6 +13,7 @@ pub mod config;
 pub mod core;
 pub mod faults;
 pub mod gcs;
+pub mod integrity;
 pub mod links;
 pub mod mission_wire;
 pub mod missions;

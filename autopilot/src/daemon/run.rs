@@ -175,33 +175,27 @@ pub async fn run(
                 match r {
                     Ok((_, MavMessage::ODOMETRY(o))) => {
                         let received = Instant::now();
-                        match bridge::measurement(&o) {
-                            Ok(m) => {
-                                if let Some(act) = ap.handle_measurement(&m, start.elapsed()) {
-                                    let frame = enc.frame(None, &bridge::actuator_controls(&act));
-                                    let p = plant.as_mut().expect("reading from it");
-                                    if p.writer.write_all(&frame).await.is_err() {
-                                        plant = None;
-                                        connector(Duration::from_millis(200));
-                                    }
-                                    let done = Instant::now();
-                                    ap.stats.latency.record((done - received).as_secs_f64() * 1e6);
-                                    ap.stats.steps += 1;
-                                    if !lockstep {
-                                        if let Some(prev) = last_step {
-                                            let nominal = 1.0 / ap.settings_control_rate();
-                                            let period = (received - prev).as_secs_f64();
-                                            ap.stats.jitter.record((period - nominal).abs() * 1e6);
-                                        }
-                                        last_step = Some(received);
-                                    }
-                                }
+                        let act = match bridge::measurement(&o) {
+                            Ok(m) => ap.handle_measurement(&m, start.elapsed()),
+                            Err(e) => ap.handle_bad_measurement(e, o.time_usec),
+                        };
+                        if let Some(act) = act {
+                            let frame = enc.frame(None, &bridge::actuator_controls(&act));
+                            let p = plant.as_mut().expect("reading from it");
+                            if p.writer.write_all(&frame).await.is_err() {
+                                plant = None;
+                                connector(Duration::from_millis(200));
                             }
-                            Err(e) => {
-                                ap.bad_measurements += 1;
-                                if ap.bad_measurements == 1 {
-                                    warn!("measurement refused ({e:?}); further ones are only counted");
+                            let done = Instant::now();
+                            ap.stats.latency.record((done - received).as_secs_f64() * 1e6);
+                            ap.stats.steps += 1;
+                            if !lockstep {
+                                if let Some(prev) = last_step {
+                                    let nominal = 1.0 / ap.settings_control_rate();
+                                    let period = (received - prev).as_secs_f64();
+                                    ap.stats.jitter.record((period - nominal).abs() * 1e6);
                                 }
+                                last_step = Some(received);
                             }
                         }
                     }

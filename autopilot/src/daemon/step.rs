@@ -7,6 +7,8 @@ use model::{Vector4, Vector6, body_to_earth, earth_to_body, wrap_angle};
 
 use crate::control::Output;
 
+use crate::gate::Verdict;
+
 use super::bridge::{Actuation, Measurement, Severity};
 use super::core::{Autopilot, Last};
 use super::modes::FlightMode;
@@ -15,45 +17,75 @@ use super::reference::{Shaper, Target};
 impl Autopilot {
     /// The fast path: a measurement from the plant. Returns the controls to send back
     /// (every measurement in lockstep, every control period otherwise).
+    ///
+    /// The measurement goes through the gate (`crate::gate`) first: a repeat is answered
+    /// as before, one refused for its time changes nothing (the previous thrust is held),
+    /// one refused for its value is replaced by the estimate's prediction. A position
+    /// jump that persists shifts the estimate and holds where the vehicle is; refusals
+    /// that last `NAV_TIMEOUT` lose navigation (thrusters off, disarmed, EMERGENCY).
     pub fn handle_measurement(&mut self, m: &Measurement, now: Duration) -> Option<Actuation> {
-        let t = m.time_usec as f64 * 1e-6;
-        if let Some(l) = self.last {
-            if m.time_usec == l.time_usec {
-                // The plant re-sent a measurement (reconnection, lost datagram).
-                return self.last_act;
-            }
-            if m.time_usec < l.time_usec {
-                self.say(
-                    Severity::Warning,
-                    "Plant time went backwards: estimate restarted",
-                );
-                self.restart_estimate();
-            }
-        }
-        let prev = self.last;
-        let yaw = match prev {
-            Some(l) => l.y[3] + wrap_angle(m.yaw - l.y[3]),
-            None => m.yaw,
-        };
-        let y = Vector4::new(m.pos[0], m.pos[1], m.pos[2], yaw);
-        let dt = prev.map_or(0.0, |l| t - l.t);
-        if prev.is_some() && dt > 1.0 {
-            self.say(
-                Severity::Warning,
-                "Measurement gap over 1 s: estimate restarted",
-            );
+        if self.plant_lost {
+            self.plant_lost = false;
             self.restart_estimate();
+            self.say(Severity::Notice, "Plant link recovered (disarmed)");
         }
+        let est_yaw = self.controller.estimate().pos[3];
+        let yaw = if self.last.is_some() {
+            est_yaw + wrap_angle(m.yaw - est_yaw)
+        } else {
+            m.yaw
+        };
+        let measured = Vector4::new(m.pos[0], m.pos[1], m.pos[2], yaw);
+        let controller = &self.controller;
+        let verdict = self
+            .gate
+            .check(m.time_usec, &measured, |dt| controller.predicted(dt));
+        let (t, dt, y) = match verdict {
+            Verdict::Repeat => return self.last_act,
+            Verdict::Hold(why) => {
+                self.refused(why);
+                if let Some(l) = &mut self.last {
+                    l.wall = now;
+                }
+                return self.hold_answer(m.time_usec);
+            }
+            Verdict::Lost(why) => {
+                self.refused(why);
+                self.navigation_lost(why);
+                return self.hold_answer(m.time_usec);
+            }
+            Verdict::Predict {
+                t,
+                dt,
+                why,
+                rebased,
+            } => {
+                self.refused(why);
+                if rebased {
+                    self.say(Severity::Warning, "Sensor clock restarted: time re-based");
+                }
+                (t, dt, self.controller.predicted(dt))
+            }
+            Verdict::Accept {
+                t,
+                dt,
+                shift,
+                rebased,
+            } => {
+                if rebased {
+                    self.say(Severity::Warning, "Sensor clock restarted: time re-based");
+                }
+                if let Some(d) = shift {
+                    self.position_jumped(t, &d);
+                }
+                (t, dt, measured)
+            }
+        };
         self.last = Some(Last {
             t,
             time_usec: m.time_usec,
-            y,
             wall: now,
         });
-        if self.plant_lost {
-            self.plant_lost = false;
-            self.say(Severity::Notice, "Plant link recovered (disarmed)");
-        }
         let dt = if self.controller.estimate().bandwidth == Vector4::zeros() || dt <= 0.0 {
             1e-3
         } else {
@@ -62,7 +94,7 @@ impl Autopilot {
         let control_now = self.lockstep || t + 1e-9 >= self.next_control_t;
         if !control_now {
             let _ = self.controller.observe_held(&y, dt);
-            self.track_convergence(t, &y);
+            self.track_convergence(t, &y, matches!(verdict, Verdict::Accept { .. }));
             return None;
         }
         let period = 1.0 / self.settings.control_rate_hz;
@@ -72,13 +104,32 @@ impl Autopilot {
             t + period
         };
         let act = self.control_step(t, &y, dt, now);
-        self.track_convergence(t, &y);
+        let act = self.guard(act);
+        self.track_convergence(t, &y, matches!(verdict, Verdict::Accept { .. }));
         self.last_act = Some(act);
         Some(act)
     }
 
+    /// The answer to a measurement that changes nothing: the previous thrust, for the
+    /// new time stamp (lockstep needs an answer to every measurement).
+    pub(super) fn hold_answer(&self, time_usec: u64) -> Option<Actuation> {
+        if !self.lockstep {
+            return None;
+        }
+        Some(match self.last_act {
+            Some(a) => Actuation { time_usec, ..a },
+            None => Actuation {
+                time_usec,
+                commands: [0.0; 6],
+                armed: false,
+                lockstep: true,
+            },
+        })
+    }
+
     pub(super) fn restart_estimate(&mut self) {
         self.controller.reset();
+        self.gate.restart();
         self.shaper = None;
         self.last = None;
         self.last_act = None;
@@ -86,7 +137,11 @@ impl Autopilot {
         self.next_control_t = 0.0;
     }
 
-    pub(super) fn track_convergence(&mut self, t: f64, y: &Vector4) {
+    pub(super) fn track_convergence(&mut self, t: f64, y: &Vector4, accepted: bool) {
+        if !accepted {
+            self.converged_since = None;
+            return;
+        }
         let est = self.controller.estimate();
         let mut e = y - est.pos;
         e[3] = wrap_angle(e[3]);
@@ -148,7 +203,10 @@ impl Autopilot {
         }
         let out = match self.controller.step(y, &r, dt) {
             Ok(o) => o,
-            Err(_) => return disarmed(self.lockstep),
+            Err(e) => {
+                self.trip(format!("Control step refused: {e}"));
+                return disarmed(self.lockstep);
+            }
         };
         let mut force = out.force;
         if controlled.iter().any(|c| !c) {

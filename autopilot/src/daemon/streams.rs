@@ -22,7 +22,9 @@ impl Autopilot {
                 state: self.state(),
             },
             Stream::SysStatus => Out::SysStatus {
-                sensor_ok: self.last.is_some() && !self.plant_lost,
+                sensor_ok: self.last.is_some()
+                    && !self.plant_lost
+                    && self.gate.healthy(super::integrity::UNHEALTHY_FOR),
                 motors_ok: !self.fault_active(),
                 load: self.load(),
             },
@@ -103,7 +105,12 @@ impl Autopilot {
             );
         }
         let r = self.stats.report();
+        let c = self.gate.counts();
         for (name, value) in [
+            (
+                "NAV_REJ",
+                (c.refused_time + c.refused_value + self.bad_measurements) as f64,
+            ),
             ("JIT_P99", r.jitter.p99_us),
             ("LAT_P99", r.latency.p99_us),
             ("LAT_P50", r.latency.p50_us),

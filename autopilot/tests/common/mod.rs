@@ -107,6 +107,12 @@ impl Rig {
 
     /// Runs `seconds` of simulation, one measurement per millisecond.
     pub fn run(&mut self, seconds: f64) {
+        self.run_with(seconds, |_, _| {});
+    }
+
+    /// Runs `seconds` of simulation, each measurement passed through `glitch` (with the
+    /// step number) before the autopilot gets it.
+    pub fn run_with(&mut self, seconds: f64, mut glitch: impl FnMut(u64, &mut Measurement)) {
         let frame = self.plant.frame().clone();
         for _ in 0..(seconds * 1000.0).round() as u64 {
             if self.gcs_alive && self.k % 1000 == 0 {
@@ -114,16 +120,17 @@ impl Rig {
                     .handle_gcs(1, GCS, GcsInput::Heartbeat { gcs: true }, self.wall);
             }
             let y = self.sensor.measure(&self.plant.state().eta);
-            let m = Measurement {
+            let mut m = Measurement {
                 time_usec: self.k * 1000,
                 pos: [y[0], y[1], y[2]].map(|v| v as f32 as f64),
                 yaw: y[3],
             };
+            glitch(self.k, &mut m);
             let act = self
                 .ap
                 .handle_measurement(&m, self.wall)
                 .expect("lockstep answers");
-            assert_eq!(act.time_usec, self.k * 1000);
+            assert_eq!(act.time_usec, m.time_usec);
             self.ap.handle_timeout(self.wall);
             self.drain();
             let thrust = Vector6::from_fn(|i, _| {

@@ -1,0 +1,132 @@
+//! What the daemon does about bad measurements and bad outputs: reports for the gate's
+//! refusals, the hold after a position jump, navigation loss, and the last guard before
+//! the thrusters.
+//!
+//! * A refused measurement is counted (`Gate::counts`, NAMED_VALUE_FLOAT `NAV_REJ`),
+//!   clears the SYS_STATUS sensor-health bit for a second, and is reported by a
+//!   STATUSTEXT at most once per [`REPORT_EVERY`] seconds of vehicle time.
+//! * A position jump the gate takes as the sensor's new truth shifts the estimate; AUTO
+//!   and GUIDED, whose targets were in the old frame, become POSHOLD; every mode's
+//!   reference restarts from the shifted estimate, so the vehicle holds where it is.
+//! * Navigation lost (refusals for `NAV_TIMEOUT`), a non-finite or out-of-range thruster
+//!   command, a non-finite estimate, or a control step the controller refused: zero
+//!   thrust, disarmed, HEARTBEAT EMERGENCY and a CRITICAL STATUSTEXT with the reason,
+//!   until the next arming. The estimate restarts, so arming is possible again once it
+//!   has converged.
+
+use model::Vector4;
+
+use crate::gate::Refusal;
+
+use super::bridge::{Actuation, BadMeasurement, Severity};
+use super::core::Autopilot;
+use super::modes::FlightMode;
+
+/// Fewest seconds of vehicle time between two STATUSTEXTs about refused measurements.
+pub const REPORT_EVERY: f64 = 5.0;
+
+/// How long a refusal clears the sensor-health bit (s of vehicle time).
+pub const UNHEALTHY_FOR: f64 = 1.0;
+
+impl Autopilot {
+    /// Counts and reports a refused measurement.
+    pub(super) fn refused(&mut self, why: Refusal) {
+        let t = self.gate.time();
+        if self
+            .refusal_reported
+            .is_none_or(|at| t - at >= REPORT_EVERY || t < at)
+        {
+            self.refusal_reported = Some(t);
+            let c = self.gate.counts();
+            let n = c.refused_time + c.refused_value + self.bad_measurements;
+            self.say(
+                Severity::Warning,
+                format!("Measurement refused: {why} ({n})"),
+            );
+        }
+    }
+
+    /// A measurement the decoder refused (not finite, wrong frame): counted, reported,
+    /// and answered with the previous thrust in lockstep. The plant-link timeout is not
+    /// reset, so a sensor that only sends such frames is a lost plant link.
+    pub fn handle_bad_measurement(
+        &mut self,
+        e: BadMeasurement,
+        time_usec: u64,
+    ) -> Option<Actuation> {
+        self.bad_measurements += 1;
+        self.refused(match e {
+            BadMeasurement::NotFinite => Refusal::NotFinite,
+            BadMeasurement::Frame => Refusal::Frame,
+        });
+        self.hold_answer(time_usec)
+    }
+
+    /// The position sensor jumped by `d` (m, rad) for good: the estimate follows it and
+    /// the vehicle holds where it is.
+    pub(super) fn position_jumped(&mut self, t: f64, d: &Vector4) {
+        self.controller.shift(d);
+        self.fdi.restart(t);
+        let horizontal = d[0].hypot(d[1]);
+        self.say(
+            Severity::Critical,
+            format!(
+                "Position jump {:.1} m, {:.1} m deep: holding",
+                horizontal.min(9999.0),
+                d[2].clamp(-9999.0, 9999.0)
+            ),
+        );
+        if let Some(out) = &mut self.last_out {
+            out.estimate.pos += d;
+        }
+        let mode = match self.mode {
+            FlightMode::Auto | FlightMode::Guided => FlightMode::PosHold,
+            m => m,
+        };
+        // Every mode's reference restarts from the shifted estimate.
+        self.enter_mode(mode, t);
+    }
+
+    /// Navigation is lost: measurements have been refused for `NAV_TIMEOUT`.
+    pub(super) fn navigation_lost(&mut self, why: Refusal) {
+        self.trip(format!("Navigation lost ({why})"));
+    }
+
+    /// The last guard: an actuation with a non-finite or out-of-range command, or a
+    /// non-finite estimate, is never sent.
+    pub(super) fn guard(&mut self, act: Actuation) -> Actuation {
+        let bad_command = act.commands.iter().any(|c| !c.is_finite() || c.abs() > 1.0);
+        let e = self.controller.estimate();
+        let bad_estimate = [e.pos, e.vel, e.disturbance, e.bandwidth]
+            .iter()
+            .any(|v| v.iter().any(|x| !x.is_finite()));
+        if !bad_command && !bad_estimate {
+            return act;
+        }
+        self.trip(if bad_command {
+            "Thruster command out of range".to_string()
+        } else {
+            "Estimate not finite".to_string()
+        });
+        Actuation {
+            commands: [0.0; 6],
+            armed: false,
+            ..act
+        }
+    }
+
+    /// Zero thrust, disarmed, EMERGENCY with `reason` until the next arming; the
+    /// estimate restarts.
+    pub(super) fn trip(&mut self, reason: String) {
+        let text = format!("{reason}: thrusters off, disarmed");
+        self.armed = false;
+        self.controller.reset();
+        self.gate.restart();
+        self.shaper = None;
+        self.last_act = None;
+        self.last_out = None;
+        self.converged_since = None;
+        self.emergency = Some(reason);
+        self.say(Severity::Critical, text);
+    }
+}
