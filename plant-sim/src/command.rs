@@ -1,10 +1,29 @@
 //! plant-sim's command link: a UDP socket (`--command udpin:HOST:PORT`) on which a test
-//! or an operator injects thruster faults at run time with MAV_CMD_INJECT_FAILURE
-//! (COMMAND_LONG, answered by COMMAND_ACK): param1 FAILURE_UNIT_SYSTEM_MOTOR (101),
-//! param2 the FAILURE_TYPE (OK clears, OFF, STUCK at the present thrust, WRONG = loss of
-//! param4 of the thrust, INTERMITTENT = off half of every param5 seconds), param3 the
-//! thruster (1..6, 0 = all). The autopilot never sees this link: on a real vehicle the
-//! fault is in the water, not in a message.
+//! or an operator injects faults at run time with MAV_CMD_INJECT_FAILURE (COMMAND_LONG,
+//! answered by COMMAND_ACK; ACCEPTED, DENIED for a bad parameter, UNSUPPORTED for
+//! another unit or type).
+//!
+//! Thrusters: param1 FAILURE_UNIT_SYSTEM_MOTOR (101), param2 the FAILURE_TYPE (OK
+//! clears, OFF, STUCK at the present thrust, WRONG = loss of param4 of the thrust,
+//! INTERMITTENT = off half of every param5 seconds), param3 the thruster (1..6, 0 =
+//! all). Printed as `fault injected at t=...`.
+//!
+//! The odometry sensor ([`crate::glitch`]): param1 FAILURE_UNIT_SENSOR_VIO (6); param6
+//! 0 = the next measurement emitted only, 1 = that one and every later one (persistent).
+//! * param2 FAILURE_TYPE_GARBAGE (3): the position is off by param4 m (finite) along
+//!   axis param5 (0 x, 1 y, 2 z, NED). Persistent: sets that axis's offset (the sensor
+//!   moved; 0 puts it back).
+//! * param2 FAILURE_TYPE_WRONG (4): `time_usec` is wrong, param5 the kind: 0 later by
+//!   param4 s (> 0), 1 earlier by param4 s (> 0, saturating at 0), 2 = param4 s (>= 0;
+//!   persistent: the time base restarts there and runs on monotonic), 3 = `u64::MAX`
+//!   (persistent: a stuck clock). Persistent 0 and 1 shift every later stamp; a new
+//!   persistent time glitch replaces the previous one.
+//! * param2 FAILURE_TYPE_OK (0): clears every sensor glitch (stamps and positions back
+//!   to the truth at once).
+//!
+//! Printed as `sensor glitch injected at t=...`. Only the emitted ODOMETRY changes: the
+//! plant, its clock and the truth CSV do not. The autopilot never sees this link: on a
+//! real vehicle the fault is in the water, not in a message.
 
 use std::net::{SocketAddr, UdpSocket};
 
@@ -18,12 +37,23 @@ use tracing::{info, warn};
 
 use crate::Error;
 use crate::fault::Injection;
+use crate::glitch::{SensorGlitch, TimeGlitch};
 use crate::link::Address;
 use crate::plant::Plant;
+use crate::session::Session;
 
-/// A decoded injection request.
+/// A decoded MAV_CMD_INJECT_FAILURE.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Request {
+pub enum Request {
+    /// A thruster fault.
+    Thruster(ThrusterRequest),
+    /// A glitch of the emitted odometry.
+    Sensor(SensorGlitch),
+}
+
+/// A decoded thruster-fault request.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThrusterRequest {
     /// Thruster (0-based), None = all.
     pub thruster: Option<usize>,
     /// What.
@@ -35,9 +65,54 @@ pub fn decode(c: &mav::COMMAND_LONG_DATA) -> Result<Request, MavResult> {
     if c.command != MavCmd::MAV_CMD_INJECT_FAILURE {
         return Err(MavResult::MAV_RESULT_UNSUPPORTED);
     }
-    if FailureUnit::from_f32(c.param1) != Some(FailureUnit::FAILURE_UNIT_SYSTEM_MOTOR) {
-        return Err(MavResult::MAV_RESULT_UNSUPPORTED);
+    match FailureUnit::from_f32(c.param1) {
+        Some(FailureUnit::FAILURE_UNIT_SYSTEM_MOTOR) => decode_thruster(c).map(Request::Thruster),
+        Some(FailureUnit::FAILURE_UNIT_SENSOR_VIO) => decode_sensor(c).map(Request::Sensor),
+        _ => Err(MavResult::MAV_RESULT_UNSUPPORTED),
     }
+}
+
+fn decode_sensor(c: &mav::COMMAND_LONG_DATA) -> Result<SensorGlitch, MavResult> {
+    let denied = Err(MavResult::MAV_RESULT_DENIED);
+    let persistent = match c.param6 {
+        0.0 => false,
+        1.0 => true,
+        _ => return denied,
+    };
+    let whole = |v: f32, max: f32| v.fract() == 0.0 && (0.0..=max).contains(&v);
+    match FailureType::from_f32(c.param2) {
+        Some(FailureType::FAILURE_TYPE_OK) => Ok(SensorGlitch::Clear),
+        Some(FailureType::FAILURE_TYPE_GARBAGE) => {
+            if !(whole(c.param5, 2.0) && c.param4.is_finite()) {
+                return denied;
+            }
+            Ok(SensorGlitch::Offset {
+                axis: c.param5 as usize,
+                metres: f64::from(c.param4),
+                persistent,
+            })
+        }
+        Some(FailureType::FAILURE_TYPE_WRONG) => {
+            let s = c.param4;
+            if !(whole(c.param5, 3.0) && s.is_finite() && s >= 0.0) {
+                return denied;
+            }
+            // Saturates at u64::MAX us for absurd values.
+            let us = (f64::from(s) * 1e6).round() as u64;
+            let kind = match c.param5 as u8 {
+                0 if us > 0 => TimeGlitch::Forward(us),
+                1 if us > 0 => TimeGlitch::Backward(us),
+                2 => TimeGlitch::At(us),
+                3 => TimeGlitch::Max,
+                _ => return denied,
+            };
+            Ok(SensorGlitch::Time { kind, persistent })
+        }
+        _ => Err(MavResult::MAV_RESULT_UNSUPPORTED),
+    }
+}
+
+fn decode_thruster(c: &mav::COMMAND_LONG_DATA) -> Result<ThrusterRequest, MavResult> {
     let n = c.param3;
     if !(n.fract() == 0.0 && (0.0..=THRUSTERS as f32).contains(&n)) {
         return Err(MavResult::MAV_RESULT_DENIED);
@@ -62,14 +137,14 @@ pub fn decode(c: &mav::COMMAND_LONG_DATA) -> Result<Request, MavResult> {
         }
         _ => return Err(MavResult::MAV_RESULT_UNSUPPORTED),
     };
-    Ok(Request {
+    Ok(ThrusterRequest {
         thruster: (n > 0.0).then(|| n as usize - 1),
         injection,
     })
 }
 
-/// Applies a request to the plant at its present time.
-pub fn apply(plant: &mut Plant, r: &Request) {
+/// Applies a thruster request to the plant at its present time.
+pub fn apply(plant: &mut Plant, r: &ThrusterRequest) {
     let t = plant.time();
     let now = plant.produced_thrust();
     if r.injection == Injection::Clear {
@@ -133,7 +208,7 @@ impl CommandLink {
     }
 
     /// Handles every datagram waiting; never blocks.
-    pub fn poll(&mut self, plant: &mut Plant) {
+    pub fn poll(&mut self, session: &mut Session) {
         while let Ok((n, from)) = self.sock.recv_from(&mut self.buf) {
             let mut r = MavlinkReader::new(&self.buf[..n]);
             let mut acks = Vec::new();
@@ -141,12 +216,19 @@ impl CommandLink {
                 let MavMessage::COMMAND_LONG(c) = msg else {
                     continue;
                 };
+                let t = session.time();
                 let result = match decode(&c) {
-                    Ok(req) => {
-                        info!(t = plant.time(), ?req, "fault injected");
-                        // On stdout too, for whoever started us (tests read it).
-                        println!("fault injected at t={:.4} s: {req:?}", plant.time());
-                        apply(plant, &req);
+                    // On stdout too, for whoever started us (tests read it).
+                    Ok(Request::Thruster(req)) => {
+                        info!(t, ?req, "fault injected");
+                        println!("fault injected at t={t:.4} s: {req:?}");
+                        apply(session.plant_mut(), &req);
+                        MavResult::MAV_RESULT_ACCEPTED
+                    }
+                    Ok(Request::Sensor(g)) => {
+                        info!(t, ?g, "sensor glitch injected");
+                        println!("sensor glitch injected at t={t:.4} s: {g:?}");
+                        session.inject_glitch(g);
                         MavResult::MAV_RESULT_ACCEPTED
                     }
                     Err(e) => {
@@ -165,6 +247,7 @@ impl CommandLink {
                 self.seq = self.seq.wrapping_add(1);
                 let _ = self.sock.send_to(&f, from);
             }
+            let _ = std::io::Write::flush(&mut std::io::stdout());
         }
     }
 }
@@ -190,19 +273,23 @@ mod tests {
     #[test]
     fn inject_failure_is_decoded_and_checked() {
         let motor = 101.0;
+        let injection = |p| match decode(&cmd(p)) {
+            Ok(Request::Thruster(r)) => Ok(r.injection),
+            other => Err(other),
+        };
         assert_eq!(
             decode(&cmd([motor, 1.0, 3.0, 0.0, 0.0, 0.0, 0.0])),
-            Ok(Request {
+            Ok(Request::Thruster(ThrusterRequest {
                 thruster: Some(2),
                 injection: Injection::Off
-            })
+            }))
         );
         assert_eq!(
-            decode(&cmd([motor, 4.0, 0.0, 0.75, 0.0, 0.0, 0.0])).map(|r| r.injection),
+            injection([motor, 4.0, 0.0, 0.75, 0.0, 0.0, 0.0]),
             Ok(Injection::Loss(0.75))
         );
         assert_eq!(
-            decode(&cmd([motor, 7.0, 1.0, 0.0, 2.0, 0.0, 0.0])).map(|r| r.injection),
+            injection([motor, 7.0, 1.0, 0.0, 2.0, 0.0, 0.0]),
             Ok(Injection::Intermittent(2.0))
         );
         assert_eq!(
@@ -217,6 +304,54 @@ mod tests {
         assert_eq!(
             decode(&cmd([motor, 4.0, 1.0, 1.5, 0.0, 0.0, 0.0])),
             Err(MavResult::MAV_RESULT_DENIED)
+        );
+    }
+
+    #[test]
+    fn sensor_glitches_are_decoded_and_checked() {
+        let vio = 6.0;
+        let sensor = |p| decode(&cmd(p));
+        assert_eq!(
+            sensor([vio, 3.0, 0.0, 1e3, 2.0, 0.0, 0.0]),
+            Ok(Request::Sensor(SensorGlitch::Offset {
+                axis: 2,
+                metres: 1e3,
+                persistent: false
+            }))
+        );
+        assert_eq!(
+            sensor([vio, 4.0, 0.0, 2.0, 1.0, 1.0, 0.0]),
+            Ok(Request::Sensor(SensorGlitch::Time {
+                kind: TimeGlitch::Backward(2_000_000),
+                persistent: true
+            }))
+        );
+        assert_eq!(
+            sensor([vio, 4.0, 0.0, 0.0, 3.0, 0.0, 0.0]),
+            Ok(Request::Sensor(SensorGlitch::Time {
+                kind: TimeGlitch::Max,
+                persistent: false
+            }))
+        );
+        assert_eq!(
+            sensor([vio, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            Ok(Request::Sensor(SensorGlitch::Clear))
+        );
+        let denied = Err(MavResult::MAV_RESULT_DENIED);
+        for p in [
+            [vio, 3.0, 0.0, 1.0, 3.0, 0.0, 0.0],      // no yaw axis
+            [vio, 3.0, 0.0, f32::NAN, 0.0, 0.0, 0.0], // offset not finite
+            [vio, 3.0, 0.0, 1.0, 0.0, 2.0, 0.0],      // param6 neither 0 nor 1
+            [vio, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0],      // a jump of nothing
+            [vio, 4.0, 0.0, -1.0, 1.0, 0.0, 0.0],     // a negative jump
+            [vio, 4.0, 0.0, 1.0, 4.0, 0.0, 0.0],      // no kind 4
+        ] {
+            assert_eq!(sensor(p), denied, "{p:?}");
+        }
+        assert_eq!(
+            sensor([vio, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            Err(MavResult::MAV_RESULT_UNSUPPORTED),
+            "an odometry that is off is not simulated"
         );
     }
 }

@@ -10,6 +10,7 @@ pub mod bridge;
 pub mod command;
 pub mod disturbance;
 pub mod fault;
+pub mod glitch;
 pub mod link;
 pub mod noise;
 pub mod plant;

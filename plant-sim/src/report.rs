@@ -53,6 +53,37 @@ impl Anomalies {
     pub fn first(&mut self, kind: &str) -> bool {
         self.logged.insert(kind.to_string())
     }
+
+    /// Logs, once per kind, the controls the session ignored (or applied without the
+    /// lockstep flag) between two snapshots of its counters.
+    pub fn log_ignored_controls(&mut self, before: &Stats, after: &Stats) {
+        for (changed, kind, what) in [
+            (
+                after.controls_stale > before.controls_stale,
+                "stale",
+                "controls older than the latest measurement ignored",
+            ),
+            (
+                after.controls_unsolicited > before.controls_unsolicited,
+                "unsolicited",
+                "controls with no measurement awaiting an answer ignored",
+            ),
+            (
+                after.controls_before_heartbeat > before.controls_before_heartbeat,
+                "early",
+                "controls before the client's HEARTBEAT ignored",
+            ),
+            (
+                after.controls_without_lockstep_flag > before.controls_without_lockstep_flag,
+                "no_lockstep",
+                "controls without the lockstep flag while in lockstep (applied)",
+            ),
+        ] {
+            if changed && self.first(kind) {
+                tracing::warn!("{what} (logged once)");
+            }
+        }
+    }
 }
 
 /// The JSON summary written at exit.

@@ -119,34 +119,8 @@ impl Io {
                 }
                 let before = session.stats().clone();
                 session.handle_controls(&controls, now);
-                let after = session.stats();
-                for (changed, kind, what) in [
-                    (
-                        after.controls_stale > before.controls_stale,
-                        "stale",
-                        "controls older than the latest measurement ignored",
-                    ),
-                    (
-                        after.controls_unsolicited > before.controls_unsolicited,
-                        "unsolicited",
-                        "controls with no measurement awaiting an answer ignored",
-                    ),
-                    (
-                        after.controls_before_heartbeat > before.controls_before_heartbeat,
-                        "early",
-                        "controls before the client's HEARTBEAT ignored",
-                    ),
-                    (
-                        after.controls_without_lockstep_flag
-                            > before.controls_without_lockstep_flag,
-                        "no_lockstep",
-                        "controls without the lockstep flag while in lockstep (applied)",
-                    ),
-                ] {
-                    if changed && self.anomalies.first(kind) {
-                        warn!("{what} (logged once)");
-                    }
-                }
+                self.anomalies
+                    .log_ignored_controls(&before, session.stats());
             }
             Inbound::Other(name) => {
                 *self.anomalies.ignored.entry(name.to_string()).or_default() += 1;
@@ -255,7 +229,7 @@ impl Io {
         let end = loop {
             self.ticks = self.ticks.wrapping_add(1);
             if let Some(c) = self.command.as_mut().filter(|_| self.ticks % 16 == 0) {
-                c.poll(session.plant_mut());
+                c.poll(session);
             }
             let now = self.now();
             if session.poll_timeout().is_some_and(|t| t <= now) {

@@ -7,10 +7,14 @@
 //!
 //! Lockstep (PX4's simulator convention): one measurement goes out, and the plant
 //! advances by one sensor period only when the controls answering it arrive. Controls
-//! answer the latest measurement when their `time_usec` equals its `time_usec` (or is
-//! 0, for clients that do not stamp); older stamps are stale and ignored. A
-//! measurement's noise is drawn once, so resending it (after a reconnection, or on a
-//! lossy UDP link) changes nothing.
+//! answer the latest measurement when their `time_usec` equals its `time_usec` or is
+//! newer (or is 0, for clients that do not stamp); older stamps are stale and ignored.
+//! While the latest measurement went out with a wrong stamp (a sensor glitch,
+//! [`crate::glitch`]), any controls answer it: a client that refuses it may echo the
+//! wrong stamp, the stamp of the last measurement it accepted, or anything else, and
+//! only one measurement is in flight, so lockstep goes on. A measurement's noise and
+//! glitch are drawn once, so resending it (after a reconnection, or on a lossy UDP
+//! link) changes nothing.
 //!
 //! While no client is connected, time is paused in both modes: without an autopilot
 //! there is nothing to simulate, and a reconnecting client finds the state it left.
@@ -21,6 +25,7 @@ use std::time::Duration;
 use model::{Vector4, Vector6};
 use serde::Serialize;
 
+use crate::glitch::{Glitches, SensorGlitch};
 use crate::{Plant, Scenario, Sensor, Truth};
 
 /// How simulation time relates to wall time.
@@ -36,10 +41,11 @@ pub enum Mode {
     Realtime,
 }
 
-/// A noisy pose measurement, as ODOMETRY carries it.
+/// A noisy pose measurement, as ODOMETRY carries it. As emitted, a sensor glitch
+/// ([`crate::glitch`]) may have changed `time_usec` and `eta`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Measurement {
-    /// Simulation time of the measurement (us).
+    /// Simulation time of the measurement (us), or its glitched stamp.
     pub time_usec: u64,
     /// Measured `[x, y, z, psi]` (m, rad), NED.
     pub eta: Vector4,
@@ -103,6 +109,9 @@ pub struct Session {
     commands: [f64; 6],
     armed: bool,
     latest: Measurement,
+    emitted: Measurement,
+    released_step: Option<u64>,
+    glitches: Glitches,
     outbox: Option<Measurement>,
     release_at: Option<Duration>,
     last_release: Option<Duration>,
@@ -149,6 +158,9 @@ impl Session {
             commands: [0.0; 6],
             armed: false,
             latest,
+            emitted: latest,
+            released_step: None,
+            glitches: Glitches::default(),
             outbox: None,
             release_at: None,
             last_release: None,
@@ -214,7 +226,8 @@ impl Session {
                     self.stats.controls_unsolicited += 1;
                     return;
                 }
-                if c.time_usec != 0 && c.time_usec < self.latest.time_usec {
+                let glitched = self.emitted.time_usec != self.latest.time_usec;
+                if !glitched && c.time_usec != 0 && c.time_usec < self.latest.time_usec {
                     self.stats.controls_stale += 1;
                     return;
                 }
@@ -318,9 +331,20 @@ impl Session {
     }
 
     fn release(&mut self, now: Duration) {
-        self.outbox = Some(self.latest);
+        if self.released_step != Some(self.step) {
+            self.emitted = self.glitches.apply(&self.latest);
+            self.released_step = Some(self.step);
+        }
+        self.outbox = Some(self.emitted);
         self.last_release = Some(now);
         self.awaiting = matches!(self.mode, Mode::Lockstep { .. });
+    }
+
+    /// A sensor glitch from the command link: it changes the next measurement released
+    /// (one-off) or every later one (persistent), as emitted only; the plant, its clock
+    /// and the truth are untouched.
+    pub fn inject_glitch(&mut self, g: SensorGlitch) {
+        self.glitches.inject(g);
     }
 
     /// The next measurement to send, if any.

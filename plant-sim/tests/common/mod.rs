@@ -4,7 +4,7 @@
 use std::io::{BufRead, BufReader, Write};
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, ChildStdout, Command, Stdio};
 use std::time::Duration;
 
 use mavlink::MavlinkReader;
@@ -40,6 +40,10 @@ pub fn scenario(name: &str, body: &str) -> PathBuf {
 pub struct Sim {
     pub child: Child,
     pub port: u16,
+    /// The command link's port, when `--command` was given.
+    pub command: Option<u16>,
+    /// The rest of plant-sim's stdout (kept open: plant-sim prints injections there).
+    pub out: BufReader<ChildStdout>,
 }
 
 impl Sim {
@@ -54,17 +58,37 @@ impl Sim {
             .stderr(Stdio::piped())
             .spawn()
             .expect("spawn plant-sim");
+        let mut out = BufReader::new(child.stdout.take().unwrap());
         let mut line = String::new();
-        BufReader::new(child.stdout.take().unwrap())
-            .read_line(&mut line)
-            .unwrap();
+        out.read_line(&mut line).unwrap();
+        // `--command` opens its link first and says so.
+        let command = line
+            .trim()
+            .strip_prefix("command link on udpin:127.0.0.1:")
+            .map(|p| p.parse().unwrap());
+        if command.is_some() {
+            line.clear();
+            out.read_line(&mut line).unwrap();
+        }
         let port = line
             .trim()
             .strip_prefix("listening on 127.0.0.1:")
-            .unwrap_or_else(|| panic!("unexpected first line {line:?}"))
+            .unwrap_or_else(|| panic!("unexpected line {line:?}"))
             .parse()
             .unwrap();
-        Sim { child, port }
+        Sim {
+            child,
+            port,
+            command,
+            out,
+        }
+    }
+
+    /// The next stdout line (without its newline).
+    pub fn line(&mut self) -> String {
+        let mut line = String::new();
+        self.out.read_line(&mut line).unwrap();
+        line.trim_end().to_string()
     }
 
     pub fn connect(&self) -> Client {
