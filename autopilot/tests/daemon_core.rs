@@ -74,6 +74,8 @@ fn guided_streams_eq34_like_the_paper() {
     let cfg_text = std::fs::read_to_string(config_dir().join("autopilot.toml"))
         .unwrap()
         .replace("frames/vectored6.toml", "frames/paper.toml")
+        // The paper's plant has no surface; eq (34) rises to z = -3 m.
+        .replace("min_depth = 0.0", "min_depth = -5.0")
         .replace(
             "\"vehicle.toml\"",
             &format!("\"{}\"", config_dir().join("vehicle.toml").display()),

@@ -271,9 +271,10 @@ fn set_current_and_mission_start_choose_the_item() {
             .any(|o| matches!(o, Out::StatusText { text, .. } if text.contains("does not exist")))
     );
     let set = |r: &mut Rig, seq: f32| {
+        let cmd = MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT;
         r.command(
-            Command::SetMissionCurrent { seq, reset: false },
-            MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT,
+            autopilot::daemon::bridge::command(cmd, &[seq, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            cmd,
             0,
         )
     };
@@ -284,7 +285,7 @@ fn set_current_and_mission_start_choose_the_item() {
     r.arm();
     r.outs.clear();
     let start = r.command(
-        Command::MissionStart { first: 0.0 },
+        Command::MissionStart { first: 0 },
         MavCmd::MAV_CMD_MISSION_START,
         0,
     );

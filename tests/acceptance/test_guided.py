@@ -41,7 +41,9 @@ def test_guided_stream_of_eq34_reproduces_the_paper_rmset(stack, tmp_path):
         base="paper_s1.toml",
         replace=[("duration = 100.0\n", ""), ("scale = 200.0", f"scale = 200.0\nstart = {T0}")],
     )
-    config = write_config(tmp_path, replace=[(str(CONFIG / "frames/vectored6.toml"), str(CONFIG / "frames/paper.toml"))])
+    # The paper's plant has no surface: eq (34) rises to z = -3 m.
+    config = write_config(tmp_path, replace=[(str(CONFIG / "frames/vectored6.toml"), str(CONFIG / "frames/paper.toml")),
+                                             ("min_depth = 0.0", "min_depth = -5.0")])
     truth = tmp_path / "truth.csv"
     plant, ap, gcs = stack(scenario, config, plant_args=("--speed", str(SPEED), "--truth", str(truth)))
     # The paper's controller sees the step from x1(0) = 0 to x1d(0) at once; the daemon

@@ -6,7 +6,7 @@
 #![allow(deprecated)]
 
 use mavlink::dialects::common::{
-    self as mav, HilActuatorControlsFlags, MavCmd, MavFrame, MavMessage, MavModeFlag, MavType,
+    self as mav, HilActuatorControlsFlags, MavFrame, MavMessage, MavModeFlag, MavType,
     PositionTargetTypemask,
 };
 use mission::Origin;
@@ -84,82 +84,6 @@ pub fn actuator_controls(a: &Actuation) -> MavMessage {
     })
 }
 
-/// A ground-station command, decoded.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Command {
-    /// MAV_CMD_COMPONENT_ARM_DISARM.
-    ArmDisarm {
-        /// Arm (true) or disarm.
-        arm: bool,
-        /// param2 = 21196: skip the checks.
-        force: bool,
-    },
-    /// MAV_CMD_DO_SET_MODE: the ArduSub custom mode, if the custom flag is set.
-    SetMode {
-        /// Custom mode number.
-        custom_mode: Option<u32>,
-    },
-    /// MAV_CMD_REQUEST_MESSAGE.
-    RequestMessage {
-        /// Message id.
-        id: u32,
-    },
-    /// MAV_CMD_SET_MESSAGE_INTERVAL.
-    SetMessageInterval {
-        /// Message id.
-        id: u32,
-        /// Interval (us): -1 off, 0 default.
-        interval_us: f64,
-    },
-    /// MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES.
-    RequestCapabilities,
-    /// MAV_CMD_CONDITION_YAW.
-    ConditionYaw {
-        /// Target angle (deg).
-        angle_deg: f64,
-        /// Direction for relative turns: -1 ccw, 1 cw, 0 shortest.
-        direction: f64,
-        /// Relative to the current heading.
-        relative: bool,
-    },
-    /// MAV_CMD_DO_CHANGE_SPEED.
-    ChangeSpeed {
-        /// 0 airspeed, 1 ground speed (horizontal), 2 climb, 3 descent.
-        kind: u32,
-        /// m/s; -1 = no change.
-        speed: f64,
-    },
-    /// MAV_CMD_NAV_LAND: surface.
-    Land,
-    /// MAV_CMD_MISSION_START: AUTO from item `first` (param1; 0 = the current item).
-    MissionStart {
-        /// First item.
-        first: f32,
-    },
-    /// MAV_CMD_DO_SET_MISSION_CURRENT.
-    SetMissionCurrent {
-        /// Item (param1; -1 = no change).
-        seq: f32,
-        /// param2 = 1: reset the mission (jump counters) as well.
-        reset: bool,
-    },
-    /// Anything else.
-    Unsupported,
-}
-
-/// A command with what its acknowledgement needs.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CommandRequest {
-    /// Echoed in COMMAND_ACK.
-    pub cmd: MavCmd,
-    /// Decoded.
-    pub command: Command,
-    /// Raw parameters, for idempotency checks.
-    pub params: [f32; 7],
-    /// COMMAND_LONG confirmation (0 for COMMAND_INT).
-    pub confirmation: u8,
-}
-
 /// Which setpoint fields are used (the inverse of the type_mask's ignore bits).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct SetpointUse {
@@ -208,7 +132,8 @@ impl Setpoint {
 }
 
 /// MANUAL_CONTROL, normalized: surge, sway, heave (positive down), yaw in [-1, 1];
-/// `None` for an axis marked invalid (INT16_MAX).
+/// `None` for an axis marked invalid (INT16_MAX). A message with an axis outside its
+/// range (x, y, r -1000..1000, z 0..1000) decodes as [`GcsInput::Malformed`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Sticks {
     /// Surge (x).
@@ -267,6 +192,13 @@ pub enum GcsInput {
     },
     /// SET_GPS_GLOBAL_ORIGIN: the origin of global-frame mission items.
     SetOrigin(Origin),
+    /// A message with a field out of its range: refused with the reason, nothing changes.
+    Malformed {
+        /// Message name.
+        message: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
     /// Any other message.
     Other(&'static str),
 }
@@ -281,7 +213,7 @@ fn param_id(c: &mavlink::types::CharArray<16>) -> String {
 }
 
 fn axis(v: i16) -> Option<f64> {
-    (v != i16::MAX).then(|| (f64::from(v) / 1000.0).clamp(-1.0, 1.0))
+    (v != i16::MAX).then(|| f64::from(v) / 1000.0)
 }
 
 /// Decodes a ground-station message addressed to system `sys`, component `comp` (or
@@ -364,11 +296,21 @@ pub fn inbound(msg: &MavMessage, sys: u8, comp: u8) -> Option<GcsInput> {
             })
         }
         MavMessage::MANUAL_CONTROL(m) if m.target == sys || m.target == 0 => {
+            let ok = |v: i16, lo: i16| v == i16::MAX || (lo..=1000).contains(&v);
+            if !(ok(m.x, -1000) && ok(m.y, -1000) && ok(m.z, 0) && ok(m.r, -1000)) {
+                return Some(GcsInput::Malformed {
+                    message: "MANUAL_CONTROL",
+                    reason: format!(
+                        "x {} y {} z {} r {}: x, y, r are -1000..1000, z 0..1000",
+                        m.x, m.y, m.z, m.r
+                    ),
+                });
+            }
             GcsInput::Sticks(Sticks {
                 x: axis(m.x),
                 y: axis(m.y),
                 // ArduSub: 0..1000, 500 neutral, 1000 up; body z is positive down.
-                z: (m.z != i16::MAX).then(|| (-(f64::from(m.z) - 500.0) / 500.0).clamp(-1.0, 1.0)),
+                z: (m.z != i16::MAX).then(|| -(f64::from(m.z) - 500.0) / 500.0),
                 r: axis(m.r),
             })
         }
@@ -397,41 +339,5 @@ pub fn inbound(msg: &MavMessage, sys: u8, comp: u8) -> Option<GcsInput> {
     })
 }
 
-fn command(cmd: MavCmd, p: &[f32; 7]) -> Command {
-    match cmd {
-        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => Command::ArmDisarm {
-            arm: p[0] >= 0.5,
-            force: (p[1] - 21196.0).abs() < 0.5,
-        },
-        MavCmd::MAV_CMD_DO_SET_MODE => Command::SetMode {
-            custom_mode: (((p[0] as u32)
-                & MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as u32)
-                != 0)
-                .then_some(p[1] as u32),
-        },
-        MavCmd::MAV_CMD_REQUEST_MESSAGE => Command::RequestMessage { id: p[0] as u32 },
-        MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => Command::SetMessageInterval {
-            id: p[0] as u32,
-            interval_us: f64::from(p[1]),
-        },
-        MavCmd::MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => Command::RequestCapabilities,
-        MavCmd::MAV_CMD_CONDITION_YAW => Command::ConditionYaw {
-            angle_deg: f64::from(p[0]),
-            direction: f64::from(p[2]),
-            relative: p[3] >= 0.5,
-        },
-        MavCmd::MAV_CMD_DO_CHANGE_SPEED => Command::ChangeSpeed {
-            kind: p[0] as u32,
-            speed: f64::from(p[1]),
-        },
-        MavCmd::MAV_CMD_NAV_LAND => Command::Land,
-        MavCmd::MAV_CMD_MISSION_START => Command::MissionStart { first: p[0] },
-        MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT => Command::SetMissionCurrent {
-            seq: p[0],
-            reset: p[1] >= 0.5,
-        },
-        _ => Command::Unsupported,
-    }
-}
-
+pub use super::commands::{BadParam, Command, CommandRequest, command};
 pub use super::outbound::{AckResult, Out, Severity, SystemState, outbound};

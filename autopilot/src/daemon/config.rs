@@ -182,6 +182,19 @@ pub struct MissionSection {
     pub origin: Option<[f64; 2]>,
 }
 
+/// `[limits]`: what every mode obeys.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsSection {
+    /// Deepest target any mode may be given: setpoints in GUIDED and ALT_HOLD, and
+    /// mission uploads, which are checked against min(this, `mission.max_depth`) (m).
+    pub max_depth: f64,
+    /// Shallowest target (m, -100..0): 0 is the surface; a simulated plant without one
+    /// (the paper's Section 5) may allow negative depths.
+    #[serde(default)]
+    pub min_depth: f64,
+}
+
 /// `[fdi]`: thruster fault detection.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -220,6 +233,8 @@ pub struct AutopilotConfig {
     pub telemetry: TelemetrySection,
     /// Missions.
     pub mission: MissionSection,
+    /// Vehicle limits.
+    pub limits: LimitsSection,
     /// Thruster fault detection.
     pub fdi: FdiSection,
 }
@@ -346,23 +361,9 @@ impl AutopilotConfig {
             p.range("mission.origin[0]", lat, -90.0, 90.0);
             p.range("mission.origin[1]", lon, -180.0, 180.0);
         }
-        let t = &self.telemetry;
-        for (f, v) in [
-            ("telemetry.heartbeat", t.heartbeat),
-            ("telemetry.sys_status", t.sys_status),
-            ("telemetry.attitude", t.attitude),
-            ("telemetry.local_position_ned", t.local_position_ned),
-            ("telemetry.vfr_hud", t.vfr_hud),
-            ("telemetry.servo_output_raw", t.servo_output_raw),
-            (
-                "telemetry.position_target_local_ned",
-                t.position_target_local_ned,
-            ),
-            ("telemetry.named_value_float", t.named_value_float),
-            ("telemetry.mission_current", t.mission_current),
-        ] {
-            p.range(f, v, 0.0, 1000.0);
-        }
+        p.range("limits.max_depth", self.limits.max_depth, 0.1, 11_000.0);
+        p.range("limits.min_depth", self.limits.min_depth, -100.0, 0.0);
+        super::telemetry::check_rates(&mut p, &self.telemetry);
 
         let load = |p: &mut Problems, field: &str, rel: &Path| -> Option<(PathBuf, String)> {
             let path = dir.join(rel);
@@ -436,6 +437,9 @@ impl AutopilotConfig {
                     }
                 })
         });
+        if let (Some(vehicle), Some(frame)) = (&vehicle, &frame) {
+            super::limits::check_speeds(&mut p, vehicle, frame, &self.reference, &self.mission);
+        }
         match (vehicle, frame, controllers, active, fdi) {
             (Some(vehicle), Some(frame), Some(c), Some(active), Some(fdi)) if p.is_empty() => {
                 Ok(DaemonConfig {

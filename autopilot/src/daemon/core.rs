@@ -137,7 +137,7 @@ impl Autopilot {
         );
         let allocator = Allocator::new(&cfg.frame);
         let axis_limits = axis_limits(&allocator);
-        Autopilot {
+        let mut ap = Autopilot {
             system_id: cfg.file.mavlink.system_id,
             lockstep: cfg.file.links.lockstep,
             controller: Controller::new(&settings.active_spec(), cfg.vehicle),
@@ -178,7 +178,10 @@ impl Autopilot {
             origin,
             mission_dirty: false,
             fdi: Detector::new(cfg.fdi, &cfg.frame, cfg.vehicle),
-        }
+        };
+        let limits = ap.mission_limits();
+        ap.missions.set_limits(limits);
+        ap
     }
 
     /// Control rate when not in lockstep (Hz).

@@ -5,11 +5,11 @@ use std::time::Duration;
 use mavlink::dialects::common::MavCmd;
 use model::wrap_angle;
 
-use super::bridge::{AckResult, Command, CommandRequest, GcsInput, Out, Setpoint, Severity};
+use super::bridge::{AckResult, Command, CommandRequest, GcsInput, Out, Severity};
 use super::core::{Autopilot, Dest, LinkId};
 use super::modes::FlightMode;
 use super::reference::Target;
-use super::telemetry::Stream;
+use super::telemetry::{OnDemand, Stream};
 
 /// The last command executed, so that a retransmission (higher `confirmation`) is
 /// answered with the same result instead of being executed twice.
@@ -70,6 +70,16 @@ impl Autopilot {
                 self.sticks_at = Some(now);
             }
             GcsInput::ParamRequestList => {
+                if let Err(since) = self.telemetry.on_demand(OnDemand::ParamList, now) {
+                    self.say(
+                        Severity::Warning,
+                        format!(
+                            "PARAM_REQUEST_LIST ignored: the list went out {} ms ago (at most once a second)",
+                            since.as_millis()
+                        ),
+                    );
+                    return;
+                }
                 for i in 0..self.params.len() {
                     let out = self.param_value(i);
                     self.send(Dest::Link(link), out);
@@ -121,6 +131,9 @@ impl Autopilot {
                 }
             }
             GcsInput::SetOrigin(origin) => self.set_origin(origin),
+            GcsInput::Malformed { message, reason } => {
+                self.say(Severity::Warning, format!("{message} refused: {reason}"));
+            }
             GcsInput::Other(name) => tracing::trace!("{name} ignored"),
         }
     }
@@ -200,54 +213,35 @@ impl Autopilot {
                 self.deny_with_reason("Mission start", r)
             }
             Command::SetMissionCurrent { seq, reset } => {
-                let r = if seq == -1.0 {
-                    Ok(())
-                } else if (0.0..65536.0).contains(&seq) && seq.fract() == 0.0 {
-                    self.set_mission_current(seq as u16, reset)
-                } else {
-                    Err(format!("{seq} is not an item number"))
+                let r = match seq {
+                    None => Ok(()),
+                    Some(seq) => self.set_mission_current(seq, reset),
                 };
                 self.deny_with_reason("Set mission current", r)
             }
-            Command::RequestMessage { id } => match Stream::from_message_id(id) {
-                Some(s) => {
-                    self.stream_now(s);
-                    AckResult::Accepted
+            Command::RequestMessage { id } => {
+                let what = match Stream::from_message_id(id) {
+                    Some(s) => Some(OnDemand::Stream(s)),
+                    None if id == GPS_GLOBAL_ORIGIN_ID && self.origin.is_some() => {
+                        Some(OnDemand::Origin)
+                    }
+                    None if id == AUTOPILOT_VERSION_ID => Some(OnDemand::Version),
+                    None => None,
+                };
+                match what {
+                    Some(what) => self.send_on_demand(link, what, now),
+                    None => AckResult::Unsupported,
                 }
-                None if id == GPS_GLOBAL_ORIGIN_ID && self.origin.is_some() => {
-                    self.send_origin(Dest::Link(link));
-                    AckResult::Accepted
-                }
-                None if id == AUTOPILOT_VERSION_ID => {
-                    self.send(
-                        Dest::Link(link),
-                        Out::AutopilotVersion {
-                            system_id: self.system_id,
-                        },
-                    );
-                    AckResult::Accepted
-                }
-                None => AckResult::Unsupported,
-            },
-            Command::RequestCapabilities => {
-                self.send(
-                    Dest::Link(link),
-                    Out::AutopilotVersion {
-                        system_id: self.system_id,
-                    },
-                );
-                AckResult::Accepted
             }
+            Command::RequestCapabilities => self.send_on_demand(link, OnDemand::Version, now),
             Command::SetMessageInterval { id, interval_us } => match Stream::from_message_id(id) {
-                Some(s) => match self.telemetry.set_interval(s, interval_us, now) {
-                    Ok(()) => AckResult::Accepted,
-                    Err(_) => self.deny_with_reason(
-                        "Message interval",
-                        Err(format!(
-                            "{interval_us} us is not an interval (-1, 0, or 100 us..1 h)"
-                        )),
-                    ),
-                },
+                Some(s) => {
+                    let r = self
+                        .telemetry
+                        .set_interval(s, interval_us, now)
+                        .map_err(|e| format!("message {id}: {}", e.0));
+                    self.deny_with_reason("Message interval", r)
+                }
                 None => AckResult::Unsupported,
             },
             Command::ConditionYaw {
@@ -261,6 +255,12 @@ impl Autopilot {
             Command::ChangeSpeed { kind, speed } => {
                 let r = self.change_speed(kind, speed);
                 self.deny_with_reason("DO_CHANGE_SPEED", r)
+            }
+            Command::Malformed(bad) => {
+                let name = format!("{:?}", req.cmd);
+                let name = name.trim_start_matches("MAV_CMD_");
+                let name = name.trim_start_matches("COMPONENT_").to_string();
+                self.deny_with_reason(&name, Err(bad.to_string()))
             }
             Command::Unsupported => AckResult::Unsupported,
         };
@@ -279,6 +279,34 @@ impl Autopilot {
                 target: source,
             },
         );
+    }
+
+    /// A message sent on request (MAV_CMD_REQUEST_MESSAGE), unless the same went out
+    /// less than its gap ago.
+    fn send_on_demand(&mut self, link: LinkId, what: OnDemand, now: Duration) -> AckResult {
+        if let Err(since) = self.telemetry.on_demand(what, now) {
+            return self.deny_with_reason(
+                "REQUEST_MESSAGE",
+                Err(format!(
+                    "sent {} ms ago (at most every {} ms)",
+                    since.as_millis(),
+                    what.gap().as_millis()
+                )),
+            );
+        }
+        match what {
+            OnDemand::Stream(s) => self.stream_now(s),
+            OnDemand::Origin => self.send_origin(Dest::Link(link)),
+            OnDemand::Version => self.send(
+                Dest::Link(link),
+                Out::AutopilotVersion {
+                    system_id: self.system_id,
+                },
+            ),
+            // PARAM_REQUEST_LIST is answered in `handle_gcs`.
+            OnDemand::ParamList => {}
+        }
+        AckResult::Accepted
     }
 
     /// Arms after the pre-arm checks (plant link alive, estimate converged), unless forced.
@@ -327,15 +355,12 @@ impl Autopilot {
 
     /// MAV_CMD_MISSION_START: AUTO from item `first`, or from the current item when
     /// `first` is 0 (a finished mission starts over).
-    fn mission_start(&mut self, first: f32) -> Result<(), String> {
-        if !(0.0..65536.0).contains(&first) {
-            return Err(format!("{first} is not an item number"));
-        }
+    fn mission_start(&mut self, first: u16) -> Result<(), String> {
         if self.exec.is_none() {
             return Err("no mission stored".into());
         }
-        if first >= 1.0 {
-            self.set_mission_current(first as u16, false)?;
+        if first >= 1 {
+            self.set_mission_current(first, false)?;
         }
         if self.mode == FlightMode::Auto {
             let t = self.vehicle_time();
@@ -369,86 +394,5 @@ impl Autopilot {
         };
         shaper.set_target(3, t, Target::hold(target, t));
         Ok(())
-    }
-
-    fn change_speed(&mut self, kind: u32, speed: f64) -> Result<(), String> {
-        if speed == -1.0 {
-            return Ok(());
-        }
-        if !(speed.is_finite() && speed > 0.0 && speed <= 100.0) {
-            return Err(format!(
-                "{speed} m/s is not a speed (0..100, or -1 for no change)"
-            ));
-        }
-        match kind {
-            0 | 1 => self.settings.reference.max_speed_xy = speed,
-            2 | 3 => self.settings.reference.max_speed_z = speed,
-            k => return Err(format!("speed type {k} is unknown")),
-        }
-        self.apply_settings();
-        Ok(())
-    }
-
-    fn handle_setpoint(&mut self, sp: &Setpoint) {
-        let axes: [bool; 4] = match self.mode {
-            FlightMode::Guided => [true; 4],
-            FlightMode::AltHold => [false, false, true, true],
-            _ => return,
-        };
-        if !sp.local_ned {
-            self.say(
-                Severity::Warning,
-                "Setpoint refused: only MAV_FRAME_LOCAL_NED is supported",
-            );
-            return;
-        }
-        if sp.has_non_finite() {
-            self.say(
-                Severity::Warning,
-                "Setpoint refused: a field its mask enables is NaN or infinite",
-            );
-            return;
-        }
-        let t = self.vehicle_time();
-        let Some(shaper) = self.shaper.as_mut() else {
-            return;
-        };
-        let u = &sp.used;
-        for (i, _) in axes.iter().enumerate().take(3).filter(|(_, on)| **on) {
-            if !(u.pos[i] || u.vel[i] || u.acc[i]) {
-                continue;
-            }
-            let now_target = shaper.target(i).at(t);
-            let target = Target {
-                pos: if u.pos[i] { sp.pos[i] } else { now_target[0] },
-                vel: if u.vel[i] {
-                    sp.vel[i]
-                } else if u.pos[i] {
-                    0.0
-                } else {
-                    now_target[1]
-                },
-                acc: if u.acc[i] { sp.acc[i] } else { 0.0 },
-                t0: t,
-            };
-            shaper.set_target(i, t, target);
-        }
-        if axes[3] && (u.yaw || u.yaw_rate) {
-            let current = shaper.target(3).at(t)[0];
-            let target = Target {
-                pos: if u.yaw {
-                    current + wrap_angle(sp.yaw - current)
-                } else {
-                    current
-                },
-                vel: if u.yaw_rate { sp.yaw_rate } else { 0.0 },
-                acc: 0.0,
-                t0: t,
-            };
-            shaper.set_target(3, t, target);
-        }
-        if self.mode == FlightMode::Guided {
-            self.setpoint_at = Some(t);
-        }
     }
 }

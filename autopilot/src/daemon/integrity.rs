@@ -70,10 +70,11 @@ impl Autopilot {
         let horizontal = d[0].hypot(d[1]);
         self.say(
             Severity::Critical,
+            // At most 48 characters; + 0.0 turns -0.0 into 0.0.
             format!(
-                "Position jump {:.1} m, {:.1} m deep: holding",
+                "Position jumped {:.1} m, dz {:+.1} m: holding",
                 horizontal.min(9999.0),
-                d[2].clamp(-9999.0, 9999.0)
+                d[2].clamp(-9999.0, 9999.0) + 0.0
             ),
         );
         if let Some(out) = &mut self.last_out {

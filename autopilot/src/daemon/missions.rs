@@ -29,10 +29,15 @@ pub struct Stored {
 }
 
 impl Autopilot {
-    /// What uploads are checked against.
+    /// What uploads are checked against: the deepest point is min(MIS_MAX_DEPTH,
+    /// DEPTH_MAX).
     pub(super) fn mission_limits(&self) -> Limits {
         Limits {
-            max_depth: self.settings.mission.max_depth,
+            max_depth: self
+                .settings
+                .mission
+                .max_depth
+                .min(self.settings.limits.max_depth),
             max_distance: self.settings.mission.max_distance,
             origin: self.origin,
         }

@@ -1,7 +1,8 @@
 //! The autopilot daemon: MAVLink 2 to ground stations and to the plant, modes, arming,
 //! setpoints, parameters, telemetry and failsafes around the control core.
 //!
-//! * [`core`], [`gcs`], [`missions`]: the logic, pure (time as arguments, outputs polled);
+//! * [`core`], [`gcs`], [`setpoints`], [`missions`]: the logic, pure (time as arguments,
+//!   outputs polled);
 //! * [`bridge`], [`commands`], [`outbound`], [`mission_wire`]: MAVLink messages to and
 //!   from the daemon's own types;
 //! * [`reference`], [`telemetry`], [`params`], [`limits`], [`modes`], [`stats`]: the
@@ -9,11 +10,13 @@
 //! * [`run`], [`links`], [`persist`]: the I/O edge (tokio, sockets, files).
 
 pub mod bridge;
+pub mod commands;
 pub mod config;
 pub mod core;
 pub mod faults;
 pub mod gcs;
 pub mod integrity;
+pub mod limits;
 pub mod links;
 pub mod mission_wire;
 pub mod missions;
@@ -23,6 +26,7 @@ pub mod params;
 pub mod persist;
 pub mod reference;
 pub mod run;
+pub mod setpoints;
 pub mod stats;
 pub mod step;
 pub mod streams;

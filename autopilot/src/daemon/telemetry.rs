@@ -1,7 +1,13 @@
 //! Telemetry streams and their rates (wall clock: rates are for ground stations and
-//! people), each changeable with MAV_CMD_SET_MESSAGE_INTERVAL.
+//! people), each changeable with MAV_CMD_SET_MESSAGE_INTERVAL within bounds: HEARTBEAT
+//! between 1 and 50 Hz and never off (ground stations time out without it), the
+//! NAMED_VALUE_FLOAT group (21 messages a time) at most 10 Hz, every other stream at most
+//! 200 Hz. What is sent on request (MAV_CMD_REQUEST_MESSAGE, PARAM_REQUEST_LIST) is sent
+//! at most as often, so a flood of requests cannot multiply the output.
 
 use std::time::Duration;
+
+use model::Problems;
 
 use super::config::TelemetrySection;
 
@@ -65,11 +71,85 @@ impl Stream {
     fn index(self) -> usize {
         Stream::ALL.iter().position(|s| *s == self).expect("in ALL")
     }
+
+    /// The highest rate the stream may be given (Hz).
+    pub fn max_rate_hz(self) -> f64 {
+        match self {
+            Stream::Heartbeat => HEARTBEAT_HZ.1,
+            Stream::Named => 10.0,
+            _ => 200.0,
+        }
+    }
 }
 
+/// The rates HEARTBEAT may be given (Hz): never off, at least 1 Hz.
+pub const HEARTBEAT_HZ: (f64, f64) = (1.0, 50.0);
+
+/// The longest interval a stream other than HEARTBEAT may be given (us): an hour.
+const MAX_INTERVAL_US: f64 = 3.6e9;
+
 /// Why an interval was refused.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BadInterval(pub String);
+
+/// Something sent on request, at most once per its gap.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct BadInterval;
+pub enum OnDemand {
+    /// A stream's message (MAV_CMD_REQUEST_MESSAGE): at most at its highest rate.
+    Stream(Stream),
+    /// AUTOPILOT_VERSION: at most 50 Hz.
+    Version,
+    /// GPS_GLOBAL_ORIGIN: at most 50 Hz.
+    Origin,
+    /// The whole parameter list (PARAM_REQUEST_LIST): at most once a second.
+    ParamList,
+}
+
+impl OnDemand {
+    fn slot(self) -> usize {
+        match self {
+            OnDemand::Stream(s) => s.index(),
+            OnDemand::Version => 9,
+            OnDemand::Origin => 10,
+            OnDemand::ParamList => 11,
+        }
+    }
+
+    /// The shortest time between two sends.
+    pub fn gap(self) -> Duration {
+        match self {
+            OnDemand::Stream(s) => Duration::from_secs_f64(1.0 / s.max_rate_hz()),
+            OnDemand::Version | OnDemand::Origin => Duration::from_millis(20),
+            OnDemand::ParamList => Duration::from_secs(1),
+        }
+    }
+}
+
+/// Checks the configured rates against the bounds.
+pub fn check_rates(p: &mut Problems, t: &TelemetrySection) {
+    let (lo, hi) = HEARTBEAT_HZ;
+    p.range("telemetry.heartbeat", t.heartbeat, lo, hi);
+    for (f, v, s) in [
+        ("sys_status", t.sys_status, Stream::SysStatus),
+        ("attitude", t.attitude, Stream::Attitude),
+        (
+            "local_position_ned",
+            t.local_position_ned,
+            Stream::LocalPosition,
+        ),
+        ("vfr_hud", t.vfr_hud, Stream::VfrHud),
+        ("servo_output_raw", t.servo_output_raw, Stream::ServoOutput),
+        (
+            "position_target_local_ned",
+            t.position_target_local_ned,
+            Stream::PositionTarget,
+        ),
+        ("named_value_float", t.named_value_float, Stream::Named),
+        ("mission_current", t.mission_current, Stream::MissionCurrent),
+    ] {
+        p.range(format!("telemetry.{f}"), v, 0.0, s.max_rate_hz());
+    }
+}
 
 /// Named timers, one per stream.
 #[derive(Debug, Clone)]
@@ -77,6 +157,7 @@ pub struct Scheduler {
     default: [Option<Duration>; 9],
     interval: [Option<Duration>; 9],
     next: [Option<Duration>; 9],
+    sent_on_demand: [Option<Duration>; 12],
 }
 
 fn period(hz: f64) -> Option<Duration> {
@@ -101,11 +182,27 @@ impl Scheduler {
             default,
             interval: default,
             next: default.map(|d| d.map(|_| now)),
+            sent_on_demand: [None; 12],
         }
     }
 
+    /// Whether `what` may be sent at `now` (then recorded as sent); `Err` gives the time
+    /// since the last send when it came too soon.
+    pub fn on_demand(&mut self, what: OnDemand, now: Duration) -> Result<(), Duration> {
+        let slot = &mut self.sent_on_demand[what.slot()];
+        if let Some(at) = *slot {
+            let since = now.saturating_sub(at);
+            if since < what.gap() {
+                return Err(since);
+            }
+        }
+        *slot = Some(now);
+        Ok(())
+    }
+
     /// MAV_CMD_SET_MESSAGE_INTERVAL: `interval_us` -1 stops, 0 restores the default,
-    /// a positive value sets the period (at most 10 kHz, at least once an hour).
+    /// a positive value sets the period (us): HEARTBEAT 20 ms..1 s and never off, the
+    /// others from their highest rate down to once an hour. Unchanged on error.
     pub fn set_interval(
         &mut self,
         s: Stream,
@@ -113,14 +210,28 @@ impl Scheduler {
         now: Duration,
     ) -> Result<(), BadInterval> {
         let i = s.index();
-        let interval = if interval_us == -1.0 {
+        let min_us = 1e6 / s.max_rate_hz();
+        let max_us = if s == Stream::Heartbeat {
+            1e6 / HEARTBEAT_HZ.0
+        } else {
+            MAX_INTERVAL_US
+        };
+        let interval = if interval_us == -1.0 && s != Stream::Heartbeat {
             None
         } else if interval_us == 0.0 {
             self.default[i]
-        } else if interval_us.is_finite() && (100.0..=3.6e9).contains(&interval_us) {
+        } else if interval_us.is_finite() && (min_us..=max_us).contains(&interval_us) {
             Some(Duration::from_secs_f64(interval_us * 1e-6))
         } else {
-            return Err(BadInterval);
+            let off = if s == Stream::Heartbeat {
+                "HEARTBEAT is never off"
+            } else {
+                "-1 off"
+            };
+            return Err(BadInterval(format!(
+                "{interval_us} us: {} us..{} us, 0 default; {off}",
+                min_us, max_us
+            )));
         };
         self.interval[i] = interval;
         self.next[i] = interval.map(|_| now);
@@ -201,14 +312,55 @@ mod tests {
             s.interval(Stream::Attitude),
             Some(Duration::from_millis(100))
         );
-        assert_eq!(
-            s.set_interval(Stream::Attitude, 5.0, Duration::ZERO),
-            Err(BadInterval)
+        assert!(
+            s.set_interval(Stream::Attitude, 5.0, Duration::ZERO)
+                .is_err()
         );
+        assert!(
+            s.set_interval(Stream::Attitude, 4_999.0, Duration::ZERO)
+                .is_err()
+        );
+        assert!(
+            s.set_interval(Stream::Attitude, f64::NAN, Duration::ZERO)
+                .is_err()
+        );
+        s.set_interval(Stream::Attitude, 5_000.0, Duration::ZERO)
+            .unwrap();
+        for bad in [-1.0, 100.0, 19_999.0, 1_000_001.0] {
+            assert!(
+                s.set_interval(Stream::Heartbeat, bad, Duration::ZERO)
+                    .is_err(),
+                "{bad}"
+            );
+        }
         assert_eq!(
-            s.set_interval(Stream::Attitude, f64::NAN, Duration::ZERO),
-            Err(BadInterval)
+            s.interval(Stream::Heartbeat),
+            Some(Duration::from_millis(200)),
+            "unchanged by the refusals"
+        );
+        assert!(
+            s.set_interval(Stream::Named, 50_000.0, Duration::ZERO)
+                .is_err()
         );
         assert_eq!(Stream::from_message_id(251), Some(Stream::Named));
+    }
+
+    #[test]
+    fn requests_are_answered_at_most_at_the_highest_rate() {
+        let mut s = Scheduler::new(&rates(), Duration::ZERO);
+        let named = OnDemand::Stream(Stream::Named);
+        let t = Duration::from_secs(1);
+        assert_eq!(s.on_demand(named, t), Ok(()));
+        assert_eq!(
+            s.on_demand(named, t + Duration::from_millis(50)),
+            Err(Duration::from_millis(50))
+        );
+        assert_eq!(s.on_demand(OnDemand::Version, t), Ok(()), "each its own");
+        assert_eq!(s.on_demand(named, t + Duration::from_millis(100)), Ok(()));
+        assert_eq!(s.on_demand(OnDemand::ParamList, t), Ok(()));
+        assert!(
+            s.on_demand(OnDemand::ParamList, t + Duration::from_millis(900))
+                .is_err()
+        );
     }
 }

@@ -5,12 +5,11 @@
 //! fields. A set is validated as a whole (the controller scheme it touches must still
 //! validate, e.g. a fuzzy range keeps min < max) before it is committed.
 
-use crate::control::{ControllerConfig, ControllerSpec};
+mod bindings;
+mod settings;
 
-use super::config::{
-    ArmingSection, DaemonConfig, FailsafeSection, ManualSection, MissionSection, ReferenceSection,
-    SetpointSection,
-};
+use bindings::{read, scheme_index, write};
+pub use settings::{FdiSettings, Settings};
 
 /// The schemes the daemon can fly, by CTRL_SCHEME value.
 pub const SCHEMES: [&str; 5] = ["FADSC+FAESO", "DSC+ESO", "STSMC", "ASTSMC", "PD"];
@@ -22,85 +21,6 @@ pub enum ParamType {
     Real32,
     /// MAV_PARAM_TYPE_INT32 (values carried as floats, C-cast: PARAM_FLOAT capability).
     Int32,
-}
-
-/// Everything the parameters view.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Settings {
-    /// Every scheme of the controllers file.
-    pub controllers: Vec<ControllerConfig>,
-    /// Index in `controllers` of the scheme flown.
-    pub active: usize,
-    /// Reference shaping.
-    pub reference: ReferenceSection,
-    /// Setpoint stream.
-    pub setpoints: SetpointSection,
-    /// Manual input.
-    pub manual: ManualSection,
-    /// Failsafes.
-    pub failsafe: FailsafeSection,
-    /// Pre-arm checks.
-    pub arming: ArmingSection,
-    /// Control rate when not in lockstep (Hz).
-    pub control_rate_hz: f64,
-    /// Missions.
-    pub mission: MissionSection,
-    /// Fault detection.
-    pub fdi: FdiSettings,
-}
-
-/// The fault detector's parameters.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FdiSettings {
-    /// FD_ENABLE.
-    pub enabled: bool,
-    /// FD_REALLOC.
-    pub reallocate: bool,
-    /// FD_THRESH: the GLR statistic that declares a change.
-    pub threshold: f64,
-    /// FD_RESET written 1: forget the faults (reads 0).
-    pub reset: bool,
-    /// FD_PROBE: peak thrust of the null-space probe per thruster (N, 0 = off).
-    pub probe: f64,
-}
-
-impl Settings {
-    /// The settings the configuration file gives.
-    pub fn from_config(c: &DaemonConfig) -> Self {
-        Settings {
-            controllers: c.controllers.clone(),
-            active: c.active,
-            reference: c.file.reference,
-            setpoints: c.file.setpoints,
-            manual: c.file.manual,
-            failsafe: c.file.failsafe,
-            arming: c.file.arming,
-            control_rate_hz: c.file.control.rate_hz,
-            mission: c.file.mission,
-            fdi: FdiSettings {
-                enabled: c.file.fdi.enabled,
-                reallocate: c.file.fdi.reallocate,
-                threshold: c.fdi.threshold,
-                reset: false,
-                probe: c.fdi.probe_amplitude,
-            },
-        }
-    }
-
-    /// The validated scheme flown.
-    pub fn active_spec(&self) -> ControllerSpec {
-        self.controllers[self.active]
-            .validate()
-            .expect("settings only hold valid schemes")
-    }
-
-    pub(super) fn scheme_mut(&mut self, name: &str) -> Option<&mut ControllerConfig> {
-        self.controllers.iter_mut().find(|c| c.name == name)
-    }
-
-    pub(super) fn scheme(&self, name: &str) -> Option<&ControllerConfig> {
-        self.controllers.iter().find(|c| c.name == name)
-    }
 }
 
 /// One field of a control law.
@@ -161,6 +81,7 @@ pub(super) enum Binding {
     WpRadius,
     MaxDepth,
     MaxDistance,
+    DepthMax,
     FdEnable,
     FdRealloc,
     FdThresh,
@@ -377,14 +298,21 @@ impl Params {
             per_channel(&mut add, "PD", sc, "KP", Law::Kp, 1e6);
             per_channel(&mut add, "PD", sc, "KD", Law::Kd, 1e6);
         }
+        // Speeds stop at the vehicle's top speeds (`daemon::limits`).
+        let v = &s.limits;
         for (id, min, max, b) in [
             ("REF_BW", 0.01, 100.0, B::RefBw),
-            ("REF_VEL_XY", 1e-3, 100.0, B::RefSpeedXy),
-            ("REF_VEL_Z", 1e-3, 100.0, B::RefSpeedZ),
+            ("REF_VEL_XY", 1e-3, v.top_speed_xy.min(100.0), B::RefSpeedXy),
+            ("REF_VEL_Z", 1e-3, v.top_speed_z.min(100.0), B::RefSpeedZ),
             ("REF_ACC_XY", 1e-3, 100.0, B::RefAccXy),
             ("REF_ACC_Z", 1e-3, 100.0, B::RefAccZ),
             ("REF_JERK", 1e-3, 1000.0, B::RefJerk),
-            ("REF_YAW_RATE", 1e-3, 100.0, B::RefYawRate),
+            (
+                "REF_YAW_RATE",
+                1e-3,
+                v.top_yaw_rate.min(100.0),
+                B::RefYawRate,
+            ),
             ("REF_YAW_ACC", 1e-3, 100.0, B::RefYawAcc),
             ("SP_TIMEOUT", 0.01, 600.0, B::SpTimeout),
             ("MAN_GAIN", 0.0, 1.0, B::ManGain),
@@ -393,10 +321,11 @@ impl Params {
             ("FS_GCS_TIMEOUT", 0.5, 600.0, B::FsGcsTimeout),
             ("ARM_CONV_TIME", 0.0, 60.0, B::ArmConv),
             ("ARM_MAX_INNOV", 1e-6, 10.0, B::ArmInnov),
-            ("WP_SPEED", 0.01, 10.0, B::WpSpeed),
+            ("WP_SPEED", 0.01, v.top_speed_xy.min(10.0), B::WpSpeed),
             ("WP_RADIUS", 0.01, 100.0, B::WpRadius),
             ("MIS_MAX_DEPTH", 0.1, 11_000.0, B::MaxDepth),
             ("MIS_MAX_DIST", 1.0, 100_000.0, B::MaxDistance),
+            ("DEPTH_MAX", 0.1, 11_000.0, B::DepthMax),
             ("FD_THRESH", 0.01, 1e6, B::FdThresh),
             ("FD_PROBE", 0.0, 20.0, B::FdProbe),
         ] {
@@ -498,7 +427,3 @@ impl Params {
         Ok(index)
     }
 }
-
-mod bindings;
-
-use bindings::{read, scheme_index, write};

@@ -1,0 +1,123 @@
+//! SET_POSITION_TARGET_LOCAL_NED and MAV_CMD_DO_CHANGE_SPEED: what the ground station
+//! asks the reference to do, checked against the vehicle's limits first.
+
+use model::wrap_angle;
+
+use super::bridge::{Setpoint, Severity};
+use super::core::Autopilot;
+use super::limits::{SetpointBounds, check_setpoint};
+use super::modes::FlightMode;
+use super::reference::Target;
+
+impl Autopilot {
+    /// MAV_CMD_DO_CHANGE_SPEED: REF_VEL_XY (types 0, 1) or REF_VEL_Z (2, 3), within the
+    /// vehicle's top speed; -1 changes nothing.
+    pub(super) fn change_speed(&mut self, kind: u32, speed: f64) -> Result<(), String> {
+        if speed == -1.0 {
+            return Ok(());
+        }
+        let l = &self.settings.limits;
+        let (axis, top) = match kind {
+            0 | 1 => ("horizontal", l.top_speed_xy),
+            2 | 3 => ("vertical", l.top_speed_z),
+            k => return Err(format!("speed type {k} is unknown")),
+        };
+        if !(speed.is_finite() && speed >= 1e-3) {
+            return Err(format!(
+                "{speed} m/s is not a speed (>= 0.001, or -1 for no change)"
+            ));
+        }
+        let max = top.min(100.0);
+        if speed > max {
+            return Err(format!(
+                "{speed} m/s is above the top {axis} speed {max} m/s"
+            ));
+        }
+        match kind {
+            0 | 1 => self.settings.reference.max_speed_xy = speed,
+            _ => self.settings.reference.max_speed_z = speed,
+        }
+        self.apply_settings();
+        Ok(())
+    }
+
+    /// What a setpoint is checked against in the current mode.
+    fn setpoint_bounds(&self) -> SetpointBounds {
+        let (r, l) = (&self.settings.reference, &self.settings.limits);
+        SetpointBounds {
+            depth: (l.min_depth, l.max_depth),
+            max_distance: self.settings.mission.max_distance,
+            speed: [r.max_speed_xy, r.max_speed_xy, r.max_speed_z],
+            accel: [r.max_accel_xy, r.max_accel_xy, r.max_accel_z],
+            yaw_rate: r.max_yaw_rate,
+            horizon: (self.mode == FlightMode::Guided).then_some(self.settings.setpoints.timeout),
+        }
+    }
+
+    /// SET_POSITION_TARGET_LOCAL_NED in GUIDED (every axis) and ALT_HOLD (z and yaw):
+    /// the whole message is checked ([`check_setpoint`]) before any axis changes.
+    pub(super) fn handle_setpoint(&mut self, sp: &Setpoint) {
+        let axes: [bool; 4] = match self.mode {
+            FlightMode::Guided => [true; 4],
+            FlightMode::AltHold => [false, false, true, true],
+            _ => return,
+        };
+        if !sp.local_ned {
+            self.say(
+                Severity::Warning,
+                "Setpoint refused: only MAV_FRAME_LOCAL_NED is supported",
+            );
+            return;
+        }
+        let t = self.vehicle_time();
+        let u = &sp.used;
+        let targets: [Option<Target>; 3] = std::array::from_fn(|i| {
+            let shaper = self.shaper.as_ref()?;
+            if !(axes[i] && (u.pos[i] || u.vel[i] || u.acc[i])) {
+                return None;
+            }
+            let now_target = shaper.target(i).at(t);
+            Some(Target {
+                pos: if u.pos[i] { sp.pos[i] } else { now_target[0] },
+                vel: if u.vel[i] {
+                    sp.vel[i]
+                } else if u.pos[i] {
+                    0.0
+                } else {
+                    now_target[1]
+                },
+                acc: if u.acc[i] { sp.acc[i] } else { 0.0 },
+                t0: t,
+            })
+        });
+        if let Err(e) = check_setpoint(sp, &self.setpoint_bounds(), &targets) {
+            self.say(Severity::Warning, format!("Setpoint refused: {e}"));
+            return;
+        }
+        let Some(shaper) = self.shaper.as_mut() else {
+            return;
+        };
+        for (i, target) in targets.into_iter().enumerate() {
+            if let Some(target) = target {
+                shaper.set_target(i, t, target);
+            }
+        }
+        if axes[3] && (u.yaw || u.yaw_rate) {
+            let current = shaper.target(3).at(t)[0];
+            let target = Target {
+                pos: if u.yaw {
+                    current + wrap_angle(sp.yaw - current)
+                } else {
+                    current
+                },
+                vel: if u.yaw_rate { sp.yaw_rate } else { 0.0 },
+                acc: 0.0,
+                t0: t,
+            };
+            shaper.set_target(3, t, target);
+        }
+        if self.mode == FlightMode::Guided {
+            self.setpoint_at = Some(t);
+        }
+    }
+}
