@@ -214,3 +214,41 @@ fn garbage_that_never_settles_loses_navigation_safely() {
         r.texts()
     );
 }
+
+#[test]
+fn the_gate_parameters_are_range_checked_and_apply_live() {
+    use autopilot::daemon::bridge::{GcsInput, Out};
+    let mut r = holding();
+    let set = |r: &mut Rig, id: &str, value: f32| {
+        r.outs.clear();
+        r.gcs(GcsInput::ParamSet {
+            id: id.into(),
+            value,
+        });
+        r.outs.iter().find_map(|o| match o {
+            Out::ParamValue { value, .. } => Some(*value),
+            _ => None,
+        })
+    };
+    assert_eq!(set(&mut r, "NAV_GATE_POS", 5000.0), Some(0.25));
+    assert!(
+        r.texts().iter().any(|t| t.contains("out of range")),
+        "{:?}",
+        r.texts()
+    );
+    assert_eq!(set(&mut r, "NAV_PERSIST", 3.0), Some(0.5));
+    assert!(
+        r.texts().iter().any(|t| t.contains("below timeout")),
+        "{:?}",
+        r.texts()
+    );
+    assert_eq!(set(&mut r, "NAV_GATE_POS", 0.5), Some(0.5));
+    // A 0.4 m step is now within the gate.
+    let at = r.k + 10;
+    r.run_with(0.1, |k, m| {
+        if k == at {
+            m.pos[0] += 0.4;
+        }
+    });
+    assert_eq!(r.ap.gate_counts().refused_value, 0);
+}

@@ -182,3 +182,21 @@ fn the_gate_widens_with_the_innovations_it_accepts() {
     assert!((w[0] - 1.0).abs() < 0.05, "10 x 0.1 m mean innovation: {w}");
     assert_eq!(w[3], 0.25);
 }
+
+#[test]
+fn every_tunable_reads_back_what_is_set_and_is_range_checked() {
+    use autopilot::gate::TUNABLES;
+    let mut s = GateSettings::default();
+    assert!(s.check().is_empty(), "{:?}", s.check());
+    for (i, t) in TUNABLES.iter().enumerate() {
+        let mut x = s;
+        x.set(i, t.min);
+        assert_eq!(x.get(i), t.min);
+        x.set(i, t.max * 2.0);
+        assert!(x.check().iter().any(|(f, _)| *f == t.field), "{}", t.field);
+        x.set(i, f64::NAN);
+        assert!(x.check().iter().any(|(f, _)| *f == t.field), "{}", t.field);
+    }
+    s.persist = s.timeout;
+    assert!(s.check().iter().any(|(f, _)| *f == "persist"));
+}

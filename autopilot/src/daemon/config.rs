@@ -9,6 +9,7 @@ use model::{Error, Frame, FrameConfig, Problems, Vehicle, VehicleConfig};
 
 use crate::control::{ControllerConfig, ControllersFile};
 use crate::fdi::FdiConfig;
+use crate::gate::GateSettings;
 
 /// `[mavlink]`.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -195,6 +196,54 @@ pub struct LimitsSection {
     pub min_depth: f64,
 }
 
+/// `[navigation]`: the measurement gate (`crate::gate`); every field is optional, its
+/// default that of [`GateSettings`]. Ranges: [`crate::gate::TUNABLES`].
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct NavigationSection {
+    /// Gate width in mean absolute innovations.
+    pub gate_sigmas: f64,
+    /// Smallest gate on x, y, z (m).
+    pub gate_position: f64,
+    /// Smallest gate on yaw (rad).
+    pub gate_yaw: f64,
+    /// Largest step between two measurement stamps (s).
+    pub max_dt: f64,
+    /// Agreeing refusals are the sensor's new truth after this long (s).
+    pub persist: f64,
+    /// Refusals for this long lose navigation (s).
+    pub timeout: f64,
+}
+
+impl Default for NavigationSection {
+    fn default() -> Self {
+        let g = GateSettings::default();
+        NavigationSection {
+            gate_sigmas: g.sigmas,
+            gate_position: g.floor_position,
+            gate_yaw: g.floor_yaw,
+            max_dt: g.max_dt,
+            persist: g.persist,
+            timeout: g.timeout,
+        }
+    }
+}
+
+impl NavigationSection {
+    /// The gate's settings.
+    pub fn gate(&self) -> GateSettings {
+        GateSettings {
+            sigmas: self.gate_sigmas,
+            floor_position: self.gate_position,
+            floor_yaw: self.gate_yaw,
+            max_dt: self.max_dt,
+            persist: self.persist,
+            timeout: self.timeout,
+            ..GateSettings::default()
+        }
+    }
+}
+
 /// `[fdi]`: thruster fault detection.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -235,6 +284,9 @@ pub struct AutopilotConfig {
     pub mission: MissionSection,
     /// Vehicle limits.
     pub limits: LimitsSection,
+    /// Measurement gate.
+    #[serde(default)]
+    pub navigation: NavigationSection,
     /// Thruster fault detection.
     pub fdi: FdiSection,
 }
@@ -363,6 +415,9 @@ impl AutopilotConfig {
         }
         p.range("limits.max_depth", self.limits.max_depth, 0.1, 11_000.0);
         p.range("limits.min_depth", self.limits.min_depth, -100.0, 0.0);
+        for (field, message) in self.navigation.gate().check() {
+            p.push(format!("navigation.{field}"), message);
+        }
         super::telemetry::check_rates(&mut p, &self.telemetry);
 
         let load = |p: &mut Problems, field: &str, rel: &Path| -> Option<(PathBuf, String)> {

@@ -23,7 +23,7 @@ use model::{Frame, Vector4, Vector6, Vehicle};
 use crate::alloc::Allocator;
 use crate::control::{Controller, Output};
 use crate::fdi::Detector;
-use crate::gate::{Gate, GateSettings};
+use crate::gate::Gate;
 
 use super::bridge::{Actuation, Out, Severity, Sticks, SystemState};
 use super::config::{DaemonConfig, GcsAction};
@@ -152,7 +152,7 @@ impl Autopilot {
             shaper: None,
             last: None,
             plant_lost: false,
-            gate: Gate::new(GateSettings::default()),
+            gate: Gate::new(cfg.file.navigation.gate()),
             refusal_reported: None,
             emergency: None,
             converged_since: None,
@@ -299,6 +299,7 @@ impl Autopilot {
     /// Re-derives everything that depends on the settings.
     pub(super) fn apply_settings(&mut self) {
         self.controller.retune(&self.settings.active_spec());
+        self.gate.set_settings(self.settings.gate);
         self.fdi.set_threshold(self.settings.fdi.threshold);
         if self.fdi.config().probe_amplitude != self.settings.fdi.probe {
             self.fdi.set_probe_amplitude(self.settings.fdi.probe);

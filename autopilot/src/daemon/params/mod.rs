@@ -87,6 +87,8 @@ pub(super) enum Binding {
     FdThresh,
     FdReset,
     FdProbe,
+    /// Tunable `i` of `crate::gate::TUNABLES`.
+    Nav(usize),
 }
 
 /// A parameter definition.
@@ -331,6 +333,9 @@ impl Params {
         ] {
             add(id.into(), Real32, min, max, b);
         }
+        for (i, t) in crate::gate::TUNABLES.iter().enumerate() {
+            add(t.param.into(), Real32, t.min, t.max, B::Nav(i));
+        }
         add("FS_GCS_ENABLE".into(), Int32, 0.0, 1.0, B::FsGcsEnable);
         add("FS_GCS_ACTION".into(), Int32, 1.0, 3.0, B::FsGcsAction);
         add("FD_ENABLE".into(), Int32, 0.0, 1.0, B::FdEnable);
@@ -422,6 +427,12 @@ impl Params {
                     reason: e.to_string(),
                 });
             }
+        }
+        if let Some((_, reason)) = next.gate.check().into_iter().next() {
+            return Err(ParamError::Invalid {
+                id: d.id.clone(),
+                reason,
+            });
         }
         *s = next;
         Ok(index)

@@ -3,6 +3,7 @@
 
 use crate::alloc::Allocator;
 use crate::control::{ControllerConfig, ControllerSpec};
+use crate::gate::GateSettings;
 
 use super::super::config::{
     ArmingSection, DaemonConfig, FailsafeSection, ManualSection, MissionSection, ReferenceSection,
@@ -36,6 +37,8 @@ pub struct Settings {
     pub fdi: FdiSettings,
     /// Depth limits (DEPTH_MAX) and top speeds (from the frame and the damping).
     pub limits: VehicleLimits,
+    /// The measurement gate (NAV_*).
+    pub gate: GateSettings,
 }
 
 /// The fault detector's parameters.
@@ -81,6 +84,7 @@ impl Settings {
                 top_speed_z: top[2],
                 top_yaw_rate: top[3],
             },
+            gate: c.file.navigation.gate(),
         }
     }
 

@@ -38,43 +38,14 @@
 //! Refusals that do not agree with each other for `timeout` seconds (their own time, or
 //! one measurement period per time-refused measurement) mean that navigation is lost.
 
+mod settings;
+
+pub use settings::{GateSettings, TUNABLES, Tunable};
+
 use model::{Vector4, wrap_angle};
 
 /// Fewest agreeing refused measurements before a new time base or position is taken.
 pub const MIN_STREAK: u32 = 3;
-
-/// The gate's settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GateSettings {
-    /// Gate width in multiples of the mean absolute innovation.
-    pub sigmas: f64,
-    /// Smallest gate on x, y, z (m).
-    pub floor_position: f64,
-    /// Smallest gate on yaw (rad).
-    pub floor_yaw: f64,
-    /// Largest plausible step between two measurements' time stamps (s).
-    pub max_dt: f64,
-    /// Time agreeing refusals must last before they are the sensor's new truth (s).
-    pub persist: f64,
-    /// Time of refusals after which navigation is lost (s).
-    pub timeout: f64,
-    /// Averaging time of the innovation scale (s).
-    pub scale_time: f64,
-}
-
-impl Default for GateSettings {
-    fn default() -> Self {
-        GateSettings {
-            sigmas: 10.0,
-            floor_position: 0.25,
-            floor_yaw: 0.25,
-            max_dt: 0.5,
-            persist: 0.5,
-            timeout: 2.0,
-            scale_time: 1.0,
-        }
-    }
-}
 
 /// Why a measurement was refused.
 #[derive(Debug, Clone, Copy, PartialEq)]

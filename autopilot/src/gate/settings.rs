@@ -1,0 +1,159 @@
+//! The gate's settings and their one declaration ([`TUNABLES`]).
+
+/// One tunable of the gate: its `[navigation]` field, its parameter, range and unit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tunable {
+    /// Field of `[navigation]` in the daemon's configuration file.
+    pub field: &'static str,
+    /// Parameter id.
+    pub param: &'static str,
+    /// Smallest value.
+    pub min: f64,
+    /// Largest value.
+    pub max: f64,
+    /// Unit.
+    pub unit: &'static str,
+    /// One line.
+    pub description: &'static str,
+}
+
+/// The gate's tunables, in [`GateSettings::get`] order: the one declaration that the
+/// configuration check and the parameters both read.
+pub const TUNABLES: [Tunable; 6] = [
+    Tunable {
+        field: "gate_sigmas",
+        param: "NAV_GATE_SIGMAS",
+        min: 2.0,
+        max: 1000.0,
+        unit: "",
+        description: "gate width in mean absolute innovations",
+    },
+    Tunable {
+        field: "gate_position",
+        param: "NAV_GATE_POS",
+        min: 1e-3,
+        max: 1000.0,
+        unit: "m",
+        description: "smallest gate on x, y, z",
+    },
+    Tunable {
+        field: "gate_yaw",
+        param: "NAV_GATE_YAW",
+        min: 1e-3,
+        max: 3.2,
+        unit: "rad",
+        description: "smallest gate on yaw",
+    },
+    Tunable {
+        field: "max_dt",
+        param: "NAV_MAX_DT",
+        min: 1e-3,
+        max: 10.0,
+        unit: "s",
+        description: "largest step between two measurement stamps",
+    },
+    Tunable {
+        field: "persist",
+        param: "NAV_PERSIST",
+        min: 0.01,
+        max: 60.0,
+        unit: "s",
+        description: "agreeing refusals taken as the sensor's new truth after",
+    },
+    Tunable {
+        field: "timeout",
+        param: "NAV_TIMEOUT",
+        min: 0.05,
+        max: 600.0,
+        unit: "s",
+        description: "refusals after which navigation is lost",
+    },
+];
+
+/// The gate's settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GateSettings {
+    /// Gate width in multiples of the mean absolute innovation.
+    pub sigmas: f64,
+    /// Smallest gate on x, y, z (m).
+    pub floor_position: f64,
+    /// Smallest gate on yaw (rad).
+    pub floor_yaw: f64,
+    /// Largest plausible step between two measurements' time stamps (s).
+    pub max_dt: f64,
+    /// Time agreeing refusals must last before they are the sensor's new truth (s).
+    pub persist: f64,
+    /// Time of refusals after which navigation is lost (s).
+    pub timeout: f64,
+    /// Averaging time of the innovation scale (s).
+    pub scale_time: f64,
+}
+
+impl Default for GateSettings {
+    fn default() -> Self {
+        GateSettings {
+            sigmas: 10.0,
+            floor_position: 0.25,
+            floor_yaw: 0.25,
+            max_dt: 0.5,
+            persist: 0.5,
+            timeout: 2.0,
+            scale_time: 1.0,
+        }
+    }
+}
+
+impl GateSettings {
+    /// Tunable `i` of [`TUNABLES`].
+    pub fn get(&self, i: usize) -> f64 {
+        [
+            self.sigmas,
+            self.floor_position,
+            self.floor_yaw,
+            self.max_dt,
+            self.persist,
+            self.timeout,
+        ][i]
+    }
+
+    /// Sets tunable `i` of [`TUNABLES`] (range checks are the caller's: [`Self::check`]).
+    pub fn set(&mut self, i: usize, v: f64) {
+        *[
+            &mut self.sigmas,
+            &mut self.floor_position,
+            &mut self.floor_yaw,
+            &mut self.max_dt,
+            &mut self.persist,
+            &mut self.timeout,
+        ]
+        .into_iter()
+        .nth(i)
+        .expect("a tunable index") = v;
+    }
+
+    /// Every problem, as (field, message): a value outside its range, or a persistence
+    /// time not below the timeout (agreeing refusals must be taken before navigation is
+    /// declared lost).
+    pub fn check(&self) -> Vec<(&'static str, String)> {
+        let mut out = Vec::new();
+        for (i, t) in TUNABLES.iter().enumerate() {
+            let v = self.get(i);
+            if !(v.is_finite() && (t.min..=t.max).contains(&v)) {
+                out.push((
+                    t.field,
+                    format!("{v} is outside [{}, {}] {}", t.min, t.max, t.unit),
+                ));
+            }
+        }
+        if self.persist >= self.timeout {
+            out.push((
+                "persist",
+                format!(
+                    "{} s must be below timeout ({} s)",
+                    self.persist, self.timeout
+                ),
+            ));
+        }
+        out
+    }
+}
