@@ -42,8 +42,15 @@ fn params(v: &[f32]) -> [f32; 7] {
     p
 }
 
-/// Sends a COMMAND_LONG; returns its ACK result.
+/// Sends a COMMAND_LONG a quarter of a second after the previous input (past the rate
+/// limit of STATUSTEXTs); returns its ACK result.
 fn send(r: &mut Rig, cmd: MavCmd, p: &[f32]) -> AckResult {
+    r.later(0.25);
+    send_now(r, cmd, p)
+}
+
+/// Sends a COMMAND_LONG at once; returns its ACK result.
+fn send_now(r: &mut Rig, cmd: MavCmd, p: &[f32]) -> AckResult {
     r.outs.clear();
     r.gcs(decode(&command_long(cmd, params(p))));
     r.outs
@@ -71,6 +78,7 @@ fn param(r: &mut Rig, id: &str) -> f64 {
 }
 
 fn set_param(r: &mut Rig, id: &str, value: f32) -> f64 {
+    r.later(0.25);
     r.outs.clear();
     r.gcs(GcsInput::ParamSet {
         id: id.into(),
@@ -226,6 +234,7 @@ fn a_refused_setpoint_changes_no_axis() {
     ];
     for sp in bad {
         r.outs.clear();
+        r.later(0.25);
         r.gcs(GcsInput::Setpoint(sp));
         assert!(said(&r, "Setpoint refused"), "{sp:?}: {:?}", r.texts());
         let now = r.ap.debug_reference();
@@ -235,6 +244,7 @@ fn a_refused_setpoint_changes_no_axis() {
     // ALT_HOLD has no setpoint timeout: a climb rate would run without end.
     let mut r = at_two_metres(FlightMode::AltHold);
     r.outs.clear();
+    r.later(0.25);
     r.gcs(GcsInput::Setpoint(Setpoint {
         local_ned: true,
         used: SetpointUse {
@@ -371,16 +381,16 @@ fn requests_cannot_multiply_the_output() {
     let mut r = Rig::new("dive.toml");
     r.run(0.5);
     let request = MavCmd::MAV_CMD_REQUEST_MESSAGE;
-    assert_eq!(send(&mut r, request, &[251.0]), AckResult::Accepted);
-    assert_eq!(send(&mut r, request, &[251.0]), AckResult::Denied);
+    assert_eq!(send_now(&mut r, request, &[251.0]), AckResult::Accepted);
+    assert_eq!(send_now(&mut r, request, &[251.0]), AckResult::Denied);
     assert!(said(&r, "REQUEST_MESSAGE denied"), "{:?}", r.texts());
-    assert_eq!(send(&mut r, request, &[148.0]), AckResult::Accepted);
-    assert_eq!(send(&mut r, request, &[148.0]), AckResult::Denied);
+    assert_eq!(send_now(&mut r, request, &[148.0]), AckResult::Accepted);
+    assert_eq!(send_now(&mut r, request, &[148.0]), AckResult::Denied);
     // NaN is not message 0 (HEARTBEAT).
-    assert_eq!(send(&mut r, request, &[f32::NAN]), AckResult::Denied);
+    assert_eq!(send_now(&mut r, request, &[f32::NAN]), AckResult::Denied);
     assert!(!r.outs.iter().any(|o| matches!(o, Out::Heartbeat { .. })));
     r.run(0.2);
-    assert_eq!(send(&mut r, request, &[251.0]), AckResult::Accepted);
+    assert_eq!(send_now(&mut r, request, &[251.0]), AckResult::Accepted);
     // The parameter list at most once a second.
     let list = |r: &mut Rig| {
         r.outs.clear();
@@ -436,6 +446,7 @@ fn other_commands_and_messages_check_every_field() {
     assert_eq!(r.ap.mode(), FlightMode::PosHold);
     // MANUAL_CONTROL outside its range: refused, nothing applied.
     r.outs.clear();
+    r.later(0.25);
     r.gcs(decode(&MavMessage::MANUAL_CONTROL(
         mav::MANUAL_CONTROL_DATA {
             target: 1,
@@ -452,6 +463,7 @@ fn other_commands_and_messages_check_every_field() {
     assert_eq!(set_param(&mut r, "FS_GCS_ACTION", 1.5), 1.0, "INT32 whole");
     // SET_GPS_GLOBAL_ORIGIN outside latitude and longitude.
     r.outs.clear();
+    r.later(0.25);
     r.gcs(decode(&MavMessage::SET_GPS_GLOBAL_ORIGIN(
         mav::SET_GPS_GLOBAL_ORIGIN_DATA {
             latitude: 1_000_000_000,
@@ -494,4 +506,21 @@ fn top_speeds_of_the_shipped_vehicle() {
         "surge forward, heave down"
     );
     assert!(l.top_yaw_rate > 1.0 && l.top_yaw_rate < 1.2);
+}
+
+#[test]
+fn a_flood_of_bad_commands_is_acked_one_for_one_but_texts_are_rate_limited() {
+    let mut r = Rig::new("dive.toml");
+    r.run(0.5);
+    r.later(5.0);
+    let arm = MavCmd::MAV_CMD_COMPONENT_ARM_DISARM;
+    let mut texts = 0;
+    for _ in 0..100 {
+        assert_eq!(send_now(&mut r, arm, &[f32::NAN]), AckResult::Denied);
+        texts += r.texts().len();
+    }
+    assert_eq!(texts, 10, "the burst of the text budget");
+    r.later(1.0);
+    assert_eq!(send_now(&mut r, arm, &[f32::NAN]), AckResult::Denied);
+    assert!(said(&r, "90 messages suppressed"), "{:?}", r.texts());
 }

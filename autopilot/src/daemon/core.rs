@@ -31,6 +31,7 @@ use super::modes::FlightMode;
 use super::params::{Params, Settings};
 use super::reference::{Limits, Shaper, Target};
 use super::stats::LoopStats;
+use super::statustext::TextBudget;
 use super::telemetry::{Scheduler, Stream};
 
 /// Where an output goes.
@@ -107,6 +108,10 @@ pub struct Autopilot {
     pub stats: LoopStats,
     pub(super) outbox: VecDeque<(Dest, Out)>,
     pub(super) text_id: u16,
+    /// Rate limit of low-severity STATUSTEXTs.
+    pub(super) text_budget: TextBudget,
+    /// Wall time of the latest input (s since start).
+    pub(super) now: Duration,
     pub(super) persist: bool,
     /// Measurements refused (bad frame, not finite).
     pub bad_measurements: u64,
@@ -171,6 +176,8 @@ impl Autopilot {
             stats: LoopStats::default(),
             outbox: VecDeque::new(),
             text_id: 0,
+            text_budget: TextBudget::default(),
+            now,
             persist: false,
             bad_measurements: 0,
             missions,
@@ -242,6 +249,10 @@ impl Autopilot {
     }
 
     /// Queues a STATUSTEXT for every ground station (and logs it).
+    ///
+    /// Below CRITICAL, texts are rate-limited ([`super::statustext`]): one that does not
+    /// fit is only logged, and the next one that goes out is preceded by a NOTICE with
+    /// the number suppressed.
     pub fn say(&mut self, severity: Severity, text: impl Into<String>) {
         let text = text.into();
         match severity {
@@ -249,6 +260,17 @@ impl Autopilot {
             Severity::Warning => tracing::warn!("{text}"),
             _ => tracing::info!("{text}"),
         }
+        if !matches!(severity, Severity::Critical | Severity::Error) {
+            match self.text_budget.admit(self.now) {
+                None => return,
+                Some(0) => {}
+                Some(n) => self.send_text(Severity::Notice, format!("{n} messages suppressed")),
+            }
+        }
+        self.send_text(severity, text);
+    }
+
+    fn send_text(&mut self, severity: Severity, text: String) {
         self.text_id = self.text_id.wrapping_add(1);
         self.send(
             Dest::AllGcs,
@@ -346,6 +368,7 @@ impl Autopilot {
 
     /// Timers: telemetry, plant-link loss, GCS heartbeat loss, mission transfers.
     pub fn handle_timeout(&mut self, now: Duration) {
+        self.now = now;
         if self.missions.poll_timeout().is_some_and(|d| now >= d) {
             self.missions.handle_timeout(now);
             self.flush_missions();

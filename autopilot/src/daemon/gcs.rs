@@ -31,6 +31,7 @@ const GPS_GLOBAL_ORIGIN_ID: u32 = 49;
 impl Autopilot {
     /// A decoded message from ground-station link `link`, sent by (system, component).
     pub fn handle_gcs(&mut self, link: LinkId, source: (u8, u8), input: GcsInput, now: Duration) {
+        self.now = now;
         if source.0 == self.system_id && !matches!(input, GcsInput::Heartbeat { gcs: true }) {
             // Our own messages echoed back by a router.
             return;

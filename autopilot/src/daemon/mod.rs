@@ -28,6 +28,7 @@ pub mod reference;
 pub mod run;
 pub mod setpoints;
 pub mod stats;
+pub mod statustext;
 pub mod step;
 pub mod streams;
 pub mod telemetry;

@@ -24,6 +24,7 @@ impl Autopilot {
     /// jump that persists shifts the estimate and holds where the vehicle is; refusals
     /// that last `NAV_TIMEOUT` lose navigation (thrusters off, disarmed, EMERGENCY).
     pub fn handle_measurement(&mut self, m: &Measurement, now: Duration) -> Option<Actuation> {
+        self.now = now;
         if self.plant_lost {
             self.plant_lost = false;
             self.restart_estimate();

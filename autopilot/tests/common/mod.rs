@@ -61,6 +61,16 @@ impl Rig {
         self.drain();
     }
 
+    /// Lets `seconds` of wall time pass with the plant frozen and a GCS heartbeat at the
+    /// end (the next `run` step refreshes the plant link): spaces out inputs whose
+    /// STATUSTEXTs a test reads, past the daemon's rate limit of low-severity texts.
+    pub fn later(&mut self, seconds: f64) {
+        self.wall += Duration::from_secs_f64(seconds);
+        self.ap
+            .handle_gcs(1, GCS, GcsInput::Heartbeat { gcs: true }, self.wall);
+        self.drain();
+    }
+
     pub fn drain(&mut self) {
         while let Some((_, o)) = self.ap.poll_transmit() {
             self.outs.push(o);
