@@ -8,8 +8,13 @@
 //! A fault run lasts until `HORIZON` s after the fault; a fault-free run 100 s, with
 //! the disturbance there from the start or switched on abruptly (a step no thruster's
 //! column explains).
+//!
+//! Station keeping (`station_*`): the vectored frame holding a point 2 m deep in a
+//! current (`config/scenarios/noisy_current.toml`), the descent a smooth ramp from the
+//! surface, with or without a fault: the setting where sensor noise once switched
+//! thrusters off.
 
-use mission::PaperTrajectory;
+use mission::{PaperTrajectory, Reference, ReferenceSource};
 use plant_sim::Scenario;
 use plant_sim::fault::Fault;
 use rand::{RngExt, SeedableRng};
@@ -18,6 +23,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::control::ControllerSpec;
 use crate::fdi::{Detector, Diagnosis, FdiConfig, Kind};
 use crate::sim::{Metrics, RunOptions, run};
+use model::Vector4;
 
 /// Loss fractions of the grid.
 pub const LOSSES: [f64; 4] = [0.3, 0.5, 0.75, 1.0];
@@ -124,10 +130,11 @@ pub struct Outcome {
     pub case: Case,
     /// Declarations before the fault (false alarms).
     pub false_alarms: usize,
-    /// Delay from the fault to its first declaration (s), None = missed.
+    /// Delay from the fault to its first declaration other than the cascade guard's
+    /// (s), None = missed.
     pub delay: Option<f64>,
     /// The thrusters of the first declaration that changed the estimate (not
-    /// `Kind::Ambiguous`), if any.
+    /// `Kind::Ambiguous` nor `Kind::Inconsistent`), if any.
     pub isolated: Option<u8>,
     /// The thrusters of the last declaration of a loss (`Fault` or `Dead`) after the
     /// fault, and its delay (s): a group's fault sorted out to one thruster (the probe's
@@ -260,10 +267,13 @@ pub fn run_case_traced(
                 .iter()
                 .filter(|d| d.at < case.fault_time)
                 .count(),
-            delay: after.first().map(|d| d.at - case.fault_time),
+            delay: after
+                .iter()
+                .find(|d| d.kind != Kind::Inconsistent)
+                .map(|d| d.at - case.fault_time),
             isolated: after
                 .iter()
-                .find(|d| d.kind != Kind::Ambiguous)
+                .find(|d| !matches!(d.kind, Kind::Ambiguous | Kind::Inconsistent))
                 .map(|d| d.thrusters),
             last_isolated: after
                 .iter()
@@ -311,4 +321,120 @@ pub fn quantile(v: &[f64], q: f64) -> Option<f64> {
     s.sort_by(f64::total_cmp);
     let i = ((q * s.len() as f64).ceil() as usize).clamp(1, s.len()) - 1;
     Some(s[i])
+}
+
+/// Station depth of the station-keeping runs (m).
+pub const STATION_DEPTH: f64 = 2.0;
+/// Time of the descent from the surface to the station (s).
+pub const STATION_RAMP: f64 = 8.0;
+
+/// Holds `(0, 0, depth, 0)`, reached from the surface over `ramp` s along a quintic
+/// (position, velocity and acceleration continuous).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Station {
+    /// Depth (m).
+    pub depth: f64,
+    /// Descent time (s).
+    pub ramp: f64,
+}
+
+impl ReferenceSource for Station {
+    fn sample(&self, t: f64) -> Reference {
+        let s = (t / self.ramp).clamp(0.0, 1.0);
+        let p = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+        let v = if s < 1.0 {
+            30.0 * s * s * (1.0 - s) * (1.0 - s) / self.ramp
+        } else {
+            0.0
+        };
+        let a = if s < 1.0 {
+            60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (self.ramp * self.ramp)
+        } else {
+            0.0
+        };
+        Reference {
+            pos: Vector4::new(0.0, 0.0, self.depth * p, 0.0),
+            vel: Vector4::new(0.0, 0.0, self.depth * v, 0.0),
+            acc: Vector4::new(0.0, 0.0, self.depth * a, 0.0),
+        }
+    }
+}
+
+/// What a station-keeping run showed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StationOutcome {
+    /// Noise seed.
+    pub seed: u64,
+    /// The fault of the run, if any: thruster (0-based), loss, time (s).
+    pub fault: Option<(usize, f64, f64)>,
+    /// Every declaration.
+    pub diagnoses: Vec<Diagnosis>,
+    /// Largest horizontal distance of the true position from the station once there
+    /// (from `STATION_RAMP` s on, m).
+    pub excursion: f64,
+    /// Effectiveness believed at the end.
+    pub effectiveness: model::Vector6,
+    /// Largest statistic before the fault (the whole run when there is none).
+    pub max_statistic_healthy: f64,
+}
+
+/// Station keeping on `base` (its noise as given) for `duration` s with noise seed
+/// `seed`, thruster `fault = (k, loss, time)` failing if given; reallocation on.
+pub fn run_station(
+    base: &Scenario,
+    spec: &ControllerSpec,
+    cfg: &FdiConfig,
+    seed: u64,
+    fault: Option<(usize, f64, f64)>,
+    duration: f64,
+) -> StationOutcome {
+    let faults: Vec<(usize, f64, f64)> = fault.into_iter().collect();
+    let mut o = run_station_with(base, spec, cfg, seed, &faults, duration);
+    o.fault = fault;
+    o
+}
+
+/// [`run_station`] with every fault of `faults` (thruster, loss, time); the outcome's
+/// `fault` is the first.
+pub fn run_station_with(
+    base: &Scenario,
+    spec: &ControllerSpec,
+    cfg: &FdiConfig,
+    seed: u64,
+    faults: &[(usize, f64, f64)],
+    duration: f64,
+) -> StationOutcome {
+    let mut s = base.clone();
+    s.faults = faults
+        .iter()
+        .map(|&(k, loss, t)| Fault::loss(k, loss, t))
+        .collect();
+    let fault = faults.first().copied();
+    let opts = RunOptions {
+        duration,
+        seed,
+        record_every: 10,
+        fdi: Some(*cfg),
+        reallocate: true,
+    };
+    let station = Station {
+        depth: STATION_DEPTH,
+        ramp: STATION_RAMP,
+    };
+    let r = run(&s, spec, &station, &opts).expect("finite inputs");
+    let report = r.fdi.expect("the detector ran");
+    let excursion = r
+        .samples
+        .iter()
+        .filter(|p| p.t >= STATION_RAMP)
+        .map(|p| p.truth[0].hypot(p.truth[1]))
+        .fold(0.0, f64::max);
+    StationOutcome {
+        seed,
+        fault,
+        diagnoses: report.diagnoses,
+        excursion,
+        effectiveness: report.effectiveness,
+        max_statistic_healthy: report.max_statistic_healthy,
+    }
 }

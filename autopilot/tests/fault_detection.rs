@@ -1,8 +1,8 @@
 //! The fault detector in the in-process loop (the `faults` binary runs the whole
 //! campaign): a few cases of its grid, each with what it must show.
 
-use autopilot::campaign::{Case, run_case};
-use autopilot::fdi::FdiConfig;
+use autopilot::campaign::{Case, run_case, run_station};
+use autopilot::fdi::{FdiConfig, Kind};
 use autopilot::paper::Inputs;
 
 fn setup() -> (
@@ -160,4 +160,91 @@ fn a_disturbance_switched_on_abruptly_is_not_a_thruster_fault() {
             assert!(!u.diagnoses.is_empty(), "{c:?}: the test would not fail");
         }
     }
+}
+
+/// The station-keeping plant of the noise tests: the vectored frame in a 0.3 m/s
+/// current, noise 1e-3 m and 1e-3 rad (`config/scenarios/noisy_current.toml`), the
+/// current from `heading` (rad from north).
+fn noisy_current(heading: f64) -> plant_sim::Scenario {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../config/scenarios/noisy_current.toml");
+    let mut s = plant_sim::Scenario::load(&path).unwrap();
+    assert_eq!(s.noise.sigma_position, 1e-3);
+    assert_eq!(s.noise.sigma_yaw, 1e-3);
+    s.disturbance = plant_sim::Disturbance::Current {
+        velocity: model::Vector4::new(0.3 * heading.cos(), 0.3 * heading.sin(), 0.0, 0.0),
+    };
+    s
+}
+
+#[test]
+fn noise_in_a_current_switches_no_thruster_off() {
+    // 100 times the paper's noise: the detector calibrated at the paper's declared
+    // thrusters 5 and 6 lost (seed 2, current from the north) and cascades at 1e-4.
+    let (_, spec, cfg) = setup();
+    for heading in [0.0, std::f64::consts::FRAC_PI_2] {
+        let base = noisy_current(heading);
+        for seed in [1, 2] {
+            let o = run_station(&base, &spec, &cfg, seed, None, 40.0);
+            println!(
+                "current from {heading} rad, seed {seed}: {:?}, excursion {:.3} m",
+                o.diagnoses, o.excursion
+            );
+            assert!(
+                o.diagnoses.is_empty(),
+                "{heading} rad, seed {seed}: {:?}",
+                o.diagnoses
+            );
+            assert_eq!(o.effectiveness, model::Vector6::repeat(1.0));
+            assert!(
+                o.excursion < 0.1,
+                "{heading} rad, seed {seed}: {:.3} m",
+                o.excursion
+            );
+        }
+    }
+}
+
+#[test]
+fn a_loaded_75_percent_loss_is_still_declared_in_that_noise() {
+    // At 1e-3 m the noise floor is about 17 N per channel: only large steps show (the
+    // campaign at 1e-3: 8 of 278 losses of 10 N or more declared). This one loses
+    // 81 N (campaign grid case, thruster 4, s = 300, delta = -0.3, seed 3).
+    let (mut base, spec, cfg) = setup();
+    base.noise.sigma_position = 1e-3;
+    base.noise.sigma_yaw = 1e-3;
+    let mut c = case(4, 0.75, 300.0, -0.3, 39.56017866129284);
+    c.seed = 3;
+    let o = run_case(&base, &spec, &cfg, &c, true);
+    println!("{:?}", o.diagnoses);
+    assert!(o.step >= 50.0, "{} N lost", o.step);
+    assert_eq!(o.false_alarms, 0, "{:?}", o.diagnoses);
+    let delay = o
+        .delay
+        .unwrap_or_else(|| panic!("missed: {:?}", o.diagnoses));
+    assert!(delay <= 1.0, "{delay} s");
+    assert!(o.correct(), "{:?}", o.diagnoses);
+}
+
+#[test]
+fn a_second_thruster_lost_within_seconds_is_the_detectors_fault() {
+    // Thruster 2 losing 75 % (declared), then thruster 3 dying 1.5 s later, while
+    // holding station at the paper's noise: the second loss is reported as the
+    // detector's fault and at most one thruster is switched off.
+    let (_, spec, cfg) = setup();
+    let mut base = noisy_current(0.0);
+    base.noise.sigma_position = 1e-5;
+    base.noise.sigma_yaw = 1e-5;
+    let faults = [(1, 0.75, 20.0), (2, 1.0, 21.5)];
+    let o = autopilot::campaign::run_station_with(&base, &spec, &cfg, 1, &faults, 30.0);
+    println!("{:?}", o.diagnoses);
+    assert!(
+        o.diagnoses.iter().any(|d| d.kind == Kind::Inconsistent),
+        "{:?}",
+        o.diagnoses
+    );
+    let off = (0..6).filter(|&k| o.effectiveness[k] == 0.0).count();
+    assert!(off <= 1, "{off} switched off: {:?}", o.diagnoses);
+    let (_, t) = autopilot::daemon::faults::text(&o.diagnoses[o.diagnoses.len() - 1]);
+    assert!(t.len() <= 50 && !t.starts_with("Thruster"), "{t}");
 }

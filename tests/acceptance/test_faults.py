@@ -2,8 +2,9 @@
 in which plant-sim fails thruster 3 by 75% at t = 15 s (scenario file), then one in
 which a test kills thruster 3 at run time (MAV_CMD_INJECT_FAILURE on plant-sim's command
 link). The daemon must name thruster 3 within 1 s of simulated time and keep the
-vehicle on station. Last, with the null-space probe on (FD_PROBE), a vertical
-thruster killed at run time must be told from its twin."""
+vehicle on station. With the null-space probe on (FD_PROBE), a vertical thruster
+killed at run time must be told from its twin. Last, sensor noise 100 times the
+paper's in a current, no fault: nothing may be declared and the vehicle stays put."""
 
 import math
 import re
@@ -155,3 +156,35 @@ def test_with_the_probe_a_dead_vertical_thruster_is_told_from_its_twin(stack, tm
     depth = max(abs(r[3] - rows[0][3]) for r in rows)
     print(f"largest depth excursion after the fault: {depth:.3f} m")
     assert depth <= STATION_BOUND, depth
+
+
+NOISY_HOLD = 60.0  # s of POSHOLD watched in the noisy current
+NOISY_BOUND = 0.25  # m: largest horizontal excursion from station while holding
+
+
+def test_sensor_noise_in_a_current_switches_no_thruster_off(stack, tmp_path):
+    """noisy_current.toml: the vectored frame in a 0.3 m/s current, noise 1e-3 m and
+    1e-3 rad, no fault. A detector calibrated at the paper's noise declared thrusters
+    dead here one after another and the vehicle drifted tens of metres."""
+    truth = tmp_path / "truth.csv"
+    scenario = write_scenario(tmp_path, "noisy_current", base="noisy_current.toml")
+    plant, _, gcs = stack(scenario, plant_args=("--speed", str(SPEED), "--truth", str(truth)))
+    dive(gcs)
+    hold = 6.0
+    end = hold + NOISY_HOLD
+    texts = []
+    deadline = time.time() + NOISY_HOLD / SPEED + 60
+    while time.time() < deadline:
+        m = gcs.wait(["STATUSTEXT", "LOCAL_POSITION_NED"], timeout=10)
+        if m.get_type() == "STATUSTEXT":
+            texts.append(m.text)
+        elif m.time_boot_ms / 1000.0 >= end:
+            break
+    plant.stop()
+    print(f"STATUSTEXT while holding: {texts}")
+    assert not [t for t in texts if t.startswith("Thruster")], texts
+    rows = truth_rows(truth, hold, end)
+    assert rows and rows[-1][0] >= end - 1.0, "truth CSV does not cover the hold"
+    excursion = station_excursion(truth, hold + 5.0, end)
+    print(f"largest horizontal excursion while holding: {excursion:.3f} m")
+    assert excursion <= NOISY_BOUND, excursion

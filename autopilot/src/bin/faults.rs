@@ -2,7 +2,10 @@
 //!
 //! `cargo run --release --bin faults -- --out out/faults` runs the Monte Carlo grid,
 //! the fault-free runs and Scenario 3 with and without reallocation, and writes
-//! `faults.md` (tables) and `faults.json` (every run).
+//! `faults.md` (tables) and `faults.json` (every run). `--noise-sigma S` sets the
+//! position noise to S m and the yaw noise to S rad (the paper's: 1e-5). Station
+//! keeping in a current (`--station-scenario`, the vectored frame) is run too: fault
+//! free, and with a 75 % loss of thruster 2.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -14,7 +17,11 @@ use autopilot::campaign::{self, Outcome, quantile};
 use autopilot::fdi::FdiConfig;
 use autopilot::paper::Inputs;
 use autopilot::sim::{RunOptions, run};
+
+#[path = "faults/station.rs"]
+mod station;
 use mission::PaperTrajectory;
+use station::{STATION_DURATION, StationRun, station_table};
 
 /// Monte Carlo campaign of the thruster fault detector.
 #[derive(Debug, Parser)]
@@ -38,6 +45,18 @@ struct Cli {
     /// Peak thrust of the null-space probe (N), overriding the settings file; 0 = off.
     #[arg(long)]
     probe: Option<f64>,
+    /// Position noise (m) of every run, yaw noise alike (rad); default: the
+    /// scenarios' own (Scenario 1: 1e-5).
+    #[arg(long)]
+    noise_sigma: Option<f64>,
+    /// Station-keeping scenario (vectored frame in a current).
+    #[arg(long, default_value = "config/scenarios/noisy_current.toml")]
+    station_scenario: PathBuf,
+    /// Noise seeds of the station-keeping runs (1..=N), each fault free for
+    /// `STATION_DURATION` s and with thruster 2 losing 75 % at a time drawn in
+    /// [15, 40] s; 0 = none.
+    #[arg(long, default_value_t = 10)]
+    station_seeds: u64,
     /// Trace one case: THRUSTER(1-6, 0 = none),LOSS,SCALE,DELTA,SEED,FAULT_TIME (the
     /// middle of the trace), optionally DISTURBANCE_START (s).
     #[arg(long)]
@@ -75,7 +94,15 @@ fn real_main(cli: Cli) -> Result<()> {
     }
     cfg.check().map_err(anyhow::Error::msg)?;
     let inputs = Inputs::embedded()?;
-    let base = inputs.scenario("paper_s1")?;
+    let mut base = inputs.scenario("paper_s1")?;
+    let mut station = plant_sim::Scenario::load(&cli.station_scenario)
+        .with_context(|| cli.station_scenario.display().to_string())?;
+    if let Some(n) = cli.noise_sigma {
+        for s in [&mut base, &mut station] {
+            s.noise.sigma_position = n;
+            s.noise.sigma_yaw = n;
+        }
+    }
     let spec = inputs.controller("FADSC+FAESO")?;
     let threads = cli
         .threads
@@ -93,6 +120,19 @@ fn real_main(cli: Cli) -> Result<()> {
     let f = campaign::run_all(&base, &spec, &cfg, &cases, true, threads, &tick);
     let h = campaign::run_all(&base, &spec, &cfg, &healthy, true, threads, &tick);
     bar.finish_and_clear();
+    let station_runs: Vec<StationRun> = (1..=cli.station_seeds)
+        .flat_map(|seed| {
+            let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(
+                seed * 1_000_003 + 77,
+            );
+            let at = rand::RngExt::random_range(&mut rng, 15.0..40.0);
+            [(seed, None), (seed, Some((1, 0.75, at)))]
+        })
+        .collect();
+    let st = autopilot::pool::map(&station_runs, threads, &|(seed, fault)| {
+        let d = fault.map_or(STATION_DURATION, |(_, _, at)| at + campaign::HORIZON);
+        campaign::run_station(&station, &spec, &cfg, *seed, *fault, d)
+    });
     let mut md = String::new();
     let _ = writeln!(
         md,
@@ -100,9 +140,13 @@ fn real_main(cli: Cli) -> Result<()> {
          eq (32) disturbance at s in {{50, 200, 300}}, with and without 30 % parameter \
          uncertainty; a fault of each thruster, loss in {{30, 50, 75, 100}} %, at a time drawn \
          in [5, 40] s; noise seeds 1..={}; a fault not declared within {} s is missed. \
-         Detector: `{}`, {}.\n",
+         Measurement noise: {}. Detector: `{}`, {}.\n",
         cli.seeds,
         campaign::HORIZON,
+        cli.noise_sigma
+            .map_or("the scenarios' (1e-5 m, 1e-5 rad)".into(), |n| format!(
+                "{n:e} m on x, y, z and {n:e} rad on psi"
+            )),
         cli.fdi.display(),
         if cfg.probe_amplitude > 0.0 {
             format!(
@@ -116,6 +160,7 @@ fn real_main(cli: Cli) -> Result<()> {
     detection_table(&mut md, &f);
     step_table(&mut md, &f);
     healthy_table(&mut md, &h, &cfg);
+    station_table(&mut md, &st, &station, &cli);
     scenario3_table(&mut md, &inputs, &spec, &cfg)?;
     let _ = writeln!(
         md,
@@ -219,7 +264,8 @@ fn healthy_table(md: &mut String, h: &[Outcome], cfg: &FdiConfig) {
         "## False alarms\n\nFault-free runs of {} s over the same disturbance and uncertainty \
          grid (seeds 101..), the disturbance there from the start or switched on abruptly at a \
          time drawn in [5, 40] s (a step of s (0.52, 0.52, 0.15, 0) N: no thruster's column); \
-         threshold {}.\n\n| disturbance | runs | runs with a declaration | declarations | largest \
+         threshold {}.\n\n| disturbance | runs | runs with a declaration | declarations (of which \
+         refused by the cascade guard) | largest \
          statistic | p50 |\n|---|---|---|---|---|---|",
         campaign::HEALTHY_DURATION,
         cfg.threshold
@@ -232,10 +278,14 @@ fn healthy_table(md: &mut String, h: &[Outcome], cfg: &FdiConfig) {
         let stats: Vec<f64> = runs.iter().map(|o| o.max_statistic_healthy).collect();
         let _ = writeln!(
             md,
-            "| {label} | {} | {} | {} | {:.2} | {:.2} |",
+            "| {label} | {} | {} | {} ({}) | {:.2} | {:.2} |",
             runs.len(),
             runs.iter().filter(|o| !o.diagnoses.is_empty()).count(),
             runs.iter().map(|o| o.diagnoses.len()).sum::<usize>(),
+            runs.iter()
+                .flat_map(|o| &o.diagnoses)
+                .filter(|d| d.kind == autopilot::fdi::Kind::Inconsistent)
+                .count(),
             quantile(&stats, 1.0).unwrap_or(0.0),
             quantile(&stats, 0.5).unwrap_or(0.0),
         );

@@ -24,7 +24,9 @@ pub fn names(mask: u8) -> String {
 
 /// The STATUSTEXT of a declaration, with its severity: at most 50 characters, one
 /// message, e.g. `Thruster 3 fault: 24% effective (t=15.21s)`; several thrusters named
-/// ("5 or 6") cannot be told apart by the measurements.
+/// ("5 or 6") cannot be told apart by the measurements. A loss the cascade guard
+/// refused names no thruster (`Fault detector: inconsistent, ignored`): nothing was
+/// switched off.
 pub fn text(d: &Diagnosis) -> (Severity, String) {
     let who = names(d.thrusters);
     let pct = (d.effectiveness * 100.0).round();
@@ -45,6 +47,10 @@ pub fn text(d: &Diagnosis) -> (Severity, String) {
         Kind::Ambiguous => (
             Severity::Warning,
             format!("Thruster fault in {who}: unclear (t={at:.2}s)"),
+        ),
+        Kind::Inconsistent => (
+            Severity::Critical,
+            format!("Fault detector: inconsistent, ignored (t={at:.2}s)"),
         ),
     }
 }
@@ -138,7 +144,13 @@ mod tests {
             at: 1234.5,
             statistic: 99.0,
         };
-        for kind in [Kind::Fault, Kind::Dead, Kind::Recovered, Kind::Ambiguous] {
+        for kind in [
+            Kind::Fault,
+            Kind::Dead,
+            Kind::Recovered,
+            Kind::Ambiguous,
+            Kind::Inconsistent,
+        ] {
             let (_, t) = text(&Diagnosis { kind, ..d });
             assert!(t.len() <= 50, "{t:?} is {} characters", t.len());
         }

@@ -25,6 +25,24 @@ pub struct FdiConfig {
     pub sigma: [f64; DOF],
     /// Time constant of the residual scale estimate (s).
     pub sigma_time: f64,
+    /// Time constant of the online estimate of the measurement noise (s), from which
+    /// the residual scale floor follows (see `noise`): the floor in use is the larger of
+    /// `sigma` and what the measured noise puts in the residual as the test sees it.
+    #[serde(default = "default_noise_time")]
+    pub noise_time: f64,
+    /// Factor on the variance the measured noise puts in the residual before it is
+    /// used as the floor (>= 1): the statistic is the largest of some 200 correlated
+    /// tests per window, so a scale of exactly the noise's would cross the threshold by
+    /// chance (calibrated on fault-free calibration runs, README "noise").
+    #[serde(default = "default_noise_margin")]
+    pub noise_margin: f64,
+    /// A loss declared for another thruster less than this after a loss was declared
+    /// (s), or one that would leave the thrusters in use unable to span the four
+    /// degrees of freedom or to give the recent mean wrench, is the detector's fault:
+    /// reported, nothing switched off (see the module header). 0 = only the span and
+    /// wrench checks.
+    #[serde(default = "default_cascade_time")]
+    pub cascade_time: f64,
     /// Degree of the polynomial background (0..=3).
     pub degree: usize,
     /// Include the applied wrench, through the observer, in the background (absorbs
@@ -66,6 +84,18 @@ pub struct FdiConfig {
     pub resolve_time: f64,
 }
 
+fn default_noise_time() -> f64 {
+    1.0
+}
+
+fn default_noise_margin() -> f64 {
+    4.0
+}
+
+fn default_cascade_time() -> f64 {
+    10.0
+}
+
 impl FdiConfig {
     /// Checks the values; returns every problem with its field.
     pub fn check(&self) -> Result<(), String> {
@@ -92,6 +122,9 @@ impl FdiConfig {
         range("ambiguity", self.ambiguity, 0.0, 1.0);
         range("settle", self.settle, 0.0, 60.0);
         range("sigma_time", self.sigma_time, 0.0, 3600.0);
+        range("noise_time", self.noise_time, 1e-3, 3600.0);
+        range("noise_margin", self.noise_margin, 1.0, 1e6);
+        range("cascade_time", self.cascade_time, 0.0, 3600.0);
         range("warmup", self.warmup, 0.0, 3600.0);
         range("degree", self.degree as f64, 0.0, 3.0);
         range("probe_amplitude", self.probe_amplitude, 0.0, 1e4);

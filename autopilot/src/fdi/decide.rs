@@ -39,6 +39,8 @@ impl Detector {
             onset: onset_t,
             runner_up,
             residual: self.r[self.at(n - 1)],
+            scale: self.residual_scale().into(),
+            noise_scale: self.noise_scale().into(),
         };
         let significant =
             stat[best] >= self.cfg.threshold && change[best].abs() >= self.cfg.min_change;

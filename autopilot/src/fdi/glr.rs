@@ -9,7 +9,7 @@ use model::{DOF, THRUSTERS, Vector4};
 use super::{Detector, MAX_SAMPLES};
 
 /// Per thruster: the largest statistic over the onsets, its change and onset index;
-/// and the mean square of each channel left by the background.
+/// and per channel the variance along a change's time course (`projected_scale`).
 pub(super) struct Evaluation {
     pub stat: [f64; THRUSTERS],
     pub change: [f64; THRUSTERS],
@@ -104,6 +104,31 @@ impl Detector {
             .fold(0.0, f64::max)
     }
 
+    /// Per channel, what the residual (off its background) shows along a change's
+    /// time course: `(u' r)^2 / u' u` for a step `u` through the observer at the first,
+    /// middle and last onsets, averaged. Its mean over healthy windows is the variance
+    /// that calibrates the statistic, whatever the residual's spectrum (for white
+    /// noise it is the per-sample variance; the observer's noise is not white).
+    fn projected_scale(
+        &self,
+        rt: &[[f64; DOF]; MAX_SAMPLES],
+        g: &[[f64; DOF]; MAX_SAMPLES],
+        first: usize,
+        last: usize,
+        a: f64,
+    ) -> Vector4 {
+        let mut v = Vector4::zeros();
+        for j0 in [first, (first + last) / 2, last] {
+            let fit = self.fit(rt, g, j0, a, |_| 1.0);
+            for c in 0..DOF {
+                if fit.left[c] > 1e-12 {
+                    v[c] += fit.dot[c] * fit.dot[c] / fit.left[c] / 3.0;
+                }
+            }
+        }
+        v
+    }
+
     /// Evaluates the window (the newest `n` samples).
     pub(super) fn evaluate(&mut self) -> Evaluation {
         let n = self.n;
@@ -146,19 +171,23 @@ impl Detector {
         }
         // Residual without its background.
         let mut rt = [[0.0; DOF]; MAX_SAMPLES];
-        let mut ms = Vector4::zeros();
+        // The floor: the configured one, or what the measured noise puts in the
+        // residual as the test sees it (see `noise`), whichever is larger.
+        let noise = self
+            .noise
+            .residual_variance(&self.vehicle, self.observer.estimate().pos[3]);
         for c in 0..DOF {
             let x = std::array::from_fn(|j| rc[j][c]);
             let v = self.without_background(&x, &g, c);
             for (j, row) in rt.iter_mut().enumerate().take(n) {
                 row[c] = v[j];
-                ms[c] += row[c] * row[c] / n as f64;
             }
-            let floor = self.cfg.sigma[c] * self.cfg.sigma[c];
+            let floor =
+                (self.cfg.sigma[c] * self.cfg.sigma[c]).max(self.cfg.noise_margin * noise[c]);
             self.weight[c] = 1.0 / self.scale[c].max(floor);
         }
-        let first = n.saturating_sub((self.cfg.max_lag / h).round() as usize + 1);
-        let last = n.saturating_sub((self.cfg.min_lag / h).round() as usize + 1);
+        let (first, last) = self.onsets();
+        let ms = self.projected_scale(&rt, &g, first, last, a);
         let mut stat = [0.0f64; THRUSTERS];
         let mut change = [0.0f64; THRUSTERS];
         let mut onset = [0usize; THRUSTERS];

@@ -80,6 +80,7 @@ impl Detector {
         if !c.ambiguous {
             // Shared equally within a group of identical columns.
             let share = c.change / f64::from(group.count_ones());
+            let mut e_new = self.e_hat;
             for k in bits(group) {
                 let mut e = (self.e_hat[k] + share).clamp(0.0, 1.0);
                 if e < self.cfg.dead_below {
@@ -87,8 +88,18 @@ impl Detector {
                 } else if share > 0.0 && e > 1.0 - self.cfg.min_change {
                     e = 1.0;
                 }
-                self.known_change(k, e - self.e_hat[k], c.onset);
-                self.e_hat[k] = e;
+                e_new[k] = e;
+            }
+            if !self.consistent(t, c, &e_new) {
+                self.inconsistent(t, c);
+                return;
+            }
+            if share < 0.0 {
+                self.note_loss(t, group);
+            }
+            for k in bits(group) {
+                self.known_change(k, e_new[k] - self.e_hat[k], c.onset);
+                self.e_hat[k] = e_new[k];
             }
             if group.count_ones() > 1 {
                 self.resolving_until = t + self.cfg.resolve_time;

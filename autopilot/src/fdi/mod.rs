@@ -39,6 +39,25 @@
 //! tests, once its onset is `max_lag` old (the estimate then rests on the longest
 //! stretch after it).
 //!
+//! # The noise of the measurement
+//! The observer's disturbance estimate amplifies position noise roughly as `w^3` (its
+//! variance per sample is `(3/16) sigma^2 h w^5` for white noise of variance `sigma^2`
+//! at period `h`) and colours it in the band where faults show, so a scale learned
+//! as a per-sample RMS understates what the test sees. The scale learned from healthy
+//! windows is therefore taken along a change's time course (`glr`), and its floor per
+//! channel is the larger of the configured `sigma` and `noise_margin` times what the
+//! measurement noise, estimated online from the third difference of the pose, puts
+//! along that time course through the discrete observer (`noise`, with the
+//! derivation). At the paper's noise (1e-5 m) the configured floor is the larger; at
+//! 1e-4 m and more the noise's.
+//!
+//! # The cascade guard
+//! Declarations alone never take the vehicle below what it needs to hold station: a
+//! loss of a thruster outside the last loss's set within `cascade_time` s of it, or
+//! one after which the thrusters in use could no longer span the four degrees of
+//! freedom or give the recent mean wrench within their limits, is reported as the
+//! detector's fault (`Kind::Inconsistent`) and changes nothing (`guard`).
+//!
 //! # A change no thruster explains
 //! A disturbance may change abruptly too (switched on, a collision, a snagged tether).
 //! A thruster's change is only taken as one when its column, at its best onset, explains
@@ -85,7 +104,9 @@ use crate::control::{Bandwidth, Observer};
 mod config;
 mod decide;
 mod glr;
+mod guard;
 mod known;
+mod noise;
 mod probe;
 mod share;
 
@@ -108,6 +129,9 @@ pub enum Kind {
     Recovered,
     /// Several thrusters explain the residual about as well: nothing changed.
     Ambiguous,
+    /// A loss the cascade guard refused (see `guard`): the detector's fault, nothing
+    /// changed.
+    Inconsistent,
 }
 
 /// A declared change.
@@ -143,6 +167,10 @@ pub struct Test {
     pub runner_up: f64,
     /// The newest residual (body wrench, N and N m).
     pub residual: [f64; DOF],
+    /// The residual scale the test used per channel (N, N, N, N m).
+    pub scale: [f64; DOF],
+    /// Of which the measured noise's part (N, N, N, N m), see `noise`.
+    pub noise_scale: [f64; DOF],
 }
 
 /// The detector.
@@ -156,6 +184,9 @@ pub struct Detector {
     scale: Vector4,
     vehicle: Vehicle,
     observer: Observer,
+    noise: noise::Noise,
+    alloc: crate::alloc::Allocator,
+    last_loss: Option<(f64, u8)>,
     thrust: Vector6,
     lagged: Vector6,
     known: [Filter3; THRUSTERS],
@@ -213,6 +244,9 @@ impl Detector {
             scale: Vector4::zeros(),
             vehicle,
             observer: Observer::new(vehicle, Bandwidth::Fixed(cfg.observer_bandwidth)),
+            noise: noise::Noise::new(),
+            alloc: crate::alloc::Allocator::new(frame),
+            last_loss: None,
             thrust: Vector6::zeros(),
             lagged: Vector6::zeros(),
             known: [Filter3::default(); THRUSTERS],
@@ -277,6 +311,7 @@ impl Detector {
         self.e_hat = Vector6::repeat(1.0);
         self.pending = None;
         self.share_pending = None;
+        self.last_loss = None;
         self.update_probe();
     }
 
@@ -330,6 +365,17 @@ impl Detector {
         let earth = model::body_to_earth(psi, &body);
         let u = self.vehicle.earth_accel_of_force(psi, &earth);
         self.observer.update(y, &u, dt);
+        self.noise.push(y, dt, self.cfg.noise_time);
+        let (first, last) = self.onsets();
+        self.noise.update_gain(
+            self.cfg.observer_bandwidth,
+            dt,
+            self.cfg.sample_period,
+            self.n,
+            &self.q,
+            first,
+            last,
+        );
         if t < self.next_sample {
             return;
         }
@@ -371,6 +417,36 @@ impl Detector {
         if self.len >= self.n && t >= self.test_after + self.cfg.window {
             self.test(t);
         }
+    }
+
+    /// The onset candidates, as window samples (0 = oldest).
+    fn onsets(&self) -> (usize, usize) {
+        let h = self.cfg.sample_period;
+        let n = self.n;
+        (
+            n.saturating_sub((self.cfg.max_lag / h).round() as usize + 1),
+            n.saturating_sub((self.cfg.min_lag / h).round() as usize + 1),
+        )
+    }
+
+    /// The measurement noise estimated so far (m, m, m, rad).
+    pub fn noise_sigma(&self) -> Vector4 {
+        self.noise.sigma()
+    }
+
+    /// The residual scale of the last test per channel (N, N, N, N m): the larger of
+    /// the floor (configured, or from the measured noise) and the learned scale.
+    pub fn residual_scale(&self) -> Vector4 {
+        self.weight
+            .map(|w| if w > 0.0 { w.recip().sqrt() } else { 0.0 })
+    }
+
+    /// What the measured noise puts in the residual as the test sees it, per channel
+    /// (N, N, N, N m), at the observer's heading.
+    pub fn noise_scale(&self) -> Vector4 {
+        self.noise
+            .residual_variance(&self.vehicle, self.observer.estimate().pos[3])
+            .map(f64::sqrt)
     }
 
     /// Window sample `j` (0 = oldest) of the last `n`.
