@@ -200,3 +200,22 @@ fn every_tunable_reads_back_what_is_set_and_is_range_checked() {
     s.persist = s.timeout;
     assert!(s.check().iter().any(|(f, _)| *f == "persist"));
 }
+
+#[test]
+fn one_late_measurement_does_not_stretch_the_refusal_clock() {
+    // A 0.3 s gap, then stamps 2 s ahead: the time refusals count one ordinary period
+    // each, so 400 of them are not two seconds.
+    let (mut g, stamp) = settled(p0());
+    let stamp = stamp + 300_000;
+    assert!(matches!(
+        g.check(stamp, &p0(), |_| p0()),
+        Verdict::Accept { .. }
+    ));
+    for k in 1..=400 {
+        let v = g.check(stamp + 2_000_000 + k * 1000, &p0(), |_| p0());
+        assert!(
+            matches!(v, Verdict::Hold(_) | Verdict::Accept { .. }),
+            "{k}: {v:?}"
+        );
+    }
+}

@@ -168,7 +168,7 @@ pub struct Gate {
     offset: f64,
     /// Loop time of the last step (s).
     t: f64,
-    /// Mean step between measurements (s).
+    /// Mean step between measurements (s), each step counted at most twice the mean.
     period: f64,
     /// Mean absolute innovation per channel (m, rad).
     scale: Vector4,
@@ -414,7 +414,9 @@ impl Gate {
             self.scale[i] += a * (e - self.scale[i]);
         }
         if dt > 0.0 {
-            self.period += 0.1 * (dt - self.period);
+            // A gap moves the period by at most 10 %: one late measurement does not
+            // make every later time refusal count as a long one.
+            self.period += 0.1 * (dt.min(2.0 * self.period) - self.period);
         }
         self.t = t;
         self.refused_for = 0.0;
