@@ -251,21 +251,24 @@ impl Autopilot {
     /// Queues a STATUSTEXT for every ground station (and logs it).
     ///
     /// Below CRITICAL, texts are rate-limited ([`super::statustext`]): one that does not
-    /// fit is only logged, and the next one that goes out is preceded by a NOTICE with
+    /// fit is only logged at debug level, and the next one that goes out is preceded by a NOTICE with
     /// the number suppressed.
     pub fn say(&mut self, severity: Severity, text: impl Into<String>) {
         let text = text.into();
+        if !matches!(severity, Severity::Critical | Severity::Error) {
+            match self.text_budget.admit(self.now) {
+                None => {
+                    tracing::debug!("{text} (suppressed)");
+                    return;
+                }
+                Some(0) => {}
+                Some(n) => self.send_text(Severity::Notice, format!("{n} messages suppressed")),
+            }
+        }
         match severity {
             Severity::Critical | Severity::Error => tracing::error!("{text}"),
             Severity::Warning => tracing::warn!("{text}"),
             _ => tracing::info!("{text}"),
-        }
-        if !matches!(severity, Severity::Critical | Severity::Error) {
-            match self.text_budget.admit(self.now) {
-                None => return,
-                Some(0) => {}
-                Some(n) => self.send_text(Severity::Notice, format!("{n} messages suppressed")),
-            }
         }
         self.send_text(severity, text);
     }

@@ -121,12 +121,7 @@ impl Autopilot {
     pub(super) fn trip(&mut self, reason: String) {
         let text = format!("{reason}: thrusters off, disarmed");
         self.armed = false;
-        self.controller.reset();
-        self.gate.restart();
-        self.shaper = None;
-        self.last_act = None;
-        self.last_out = None;
-        self.converged_since = None;
+        self.forget_estimate();
         self.emergency = Some(reason);
         self.say(Severity::Critical, text);
     }

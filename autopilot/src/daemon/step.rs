@@ -129,13 +129,20 @@ impl Autopilot {
     }
 
     pub(super) fn restart_estimate(&mut self) {
+        self.forget_estimate();
+        self.last = None;
+        self.next_control_t = 0.0;
+    }
+
+    /// Forgets the estimate, the gate's time base and everything derived from them; the
+    /// next measurement starts them again.
+    pub(super) fn forget_estimate(&mut self) {
         self.controller.reset();
         self.gate.restart();
         self.shaper = None;
-        self.last = None;
         self.last_act = None;
+        self.last_out = None;
         self.converged_since = None;
-        self.next_control_t = 0.0;
     }
 
     pub(super) fn track_convergence(&mut self, t: f64, y: &Vector4, accepted: bool) {
