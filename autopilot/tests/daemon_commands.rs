@@ -4,99 +4,15 @@
 //! decoding of every parameter is under test too.
 #![allow(deprecated)] // SET_GPS_GLOBAL_ORIGIN: what ground stations still send
 
-use std::time::Duration;
-
 use autopilot::daemon::AutopilotConfig;
-use autopilot::daemon::bridge::{self, AckResult, GcsInput, Out, Setpoint, SetpointUse};
+use autopilot::daemon::bridge::{AckResult, GcsInput, Out, Setpoint, SetpointUse};
 use autopilot::daemon::modes::FlightMode;
 use mavlink::dialects::common::{self as mav, MavCmd, MavMessage};
 
 mod common;
 
-use common::{GCS, Rig, config_dir};
-
-/// The decoded form of a MAVLink message from the ground station.
-fn decode(msg: &MavMessage) -> GcsInput {
-    bridge::inbound(msg, 1, 1).expect("addressed to us")
-}
-
-fn command_long(cmd: MavCmd, p: [f32; 7]) -> MavMessage {
-    MavMessage::COMMAND_LONG(mav::COMMAND_LONG_DATA {
-        param1: p[0],
-        param2: p[1],
-        param3: p[2],
-        param4: p[3],
-        param5: p[4],
-        param6: p[5],
-        param7: p[6],
-        command: cmd,
-        target_system: 1,
-        target_component: 1,
-        confirmation: 0,
-    })
-}
-
-fn params(v: &[f32]) -> [f32; 7] {
-    let mut p = [0.0; 7];
-    p[..v.len()].copy_from_slice(v);
-    p
-}
-
-/// Sends a COMMAND_LONG a quarter of a second after the previous input (past the rate
-/// limit of STATUSTEXTs); returns its ACK result.
-fn send(r: &mut Rig, cmd: MavCmd, p: &[f32]) -> AckResult {
-    r.later(0.25);
-    send_now(r, cmd, p)
-}
-
-/// Sends a COMMAND_LONG at once; returns its ACK result.
-fn send_now(r: &mut Rig, cmd: MavCmd, p: &[f32]) -> AckResult {
-    r.outs.clear();
-    r.gcs(decode(&command_long(cmd, params(p))));
-    r.outs
-        .iter()
-        .find_map(|o| match o {
-            Out::CommandAck { cmd: c, result, .. } if *c == cmd => Some(*result),
-            _ => None,
-        })
-        .expect("every command is acknowledged")
-}
-
-fn param(r: &mut Rig, id: &str) -> f64 {
-    r.outs.clear();
-    r.gcs(GcsInput::ParamRequestRead {
-        id: Some(id.into()),
-        index: -1,
-    });
-    r.outs
-        .iter()
-        .find_map(|o| match o {
-            Out::ParamValue { id: i, value, .. } if i == id => Some(*value),
-            _ => None,
-        })
-        .expect("known parameter")
-}
-
-fn set_param(r: &mut Rig, id: &str, value: f32) -> f64 {
-    r.later(0.25);
-    r.outs.clear();
-    r.gcs(GcsInput::ParamSet {
-        id: id.into(),
-        value,
-    });
-    r.outs
-        .iter()
-        .rev()
-        .find_map(|o| match o {
-            Out::ParamValue { id: i, value, .. } if i == id => Some(*value),
-            _ => None,
-        })
-        .expect("every PARAM_SET is answered")
-}
-
-fn said(r: &Rig, what: &str) -> bool {
-    r.texts().iter().any(|t| t.contains(what))
-}
+use common::commands::{decode, param, said, send, set_param};
+use common::{Rig, config_dir};
 
 /// Armed in `mode`, holding 2 m deep.
 fn at_two_metres(mode: FlightMode) -> Rig {
@@ -377,38 +293,6 @@ fn message_intervals_are_bounded() {
 }
 
 #[test]
-fn requests_cannot_multiply_the_output() {
-    let mut r = Rig::new("dive.toml");
-    r.run(0.5);
-    let request = MavCmd::MAV_CMD_REQUEST_MESSAGE;
-    assert_eq!(send_now(&mut r, request, &[251.0]), AckResult::Accepted);
-    assert_eq!(send_now(&mut r, request, &[251.0]), AckResult::Denied);
-    assert!(said(&r, "REQUEST_MESSAGE denied"), "{:?}", r.texts());
-    assert_eq!(send_now(&mut r, request, &[148.0]), AckResult::Accepted);
-    assert_eq!(send_now(&mut r, request, &[148.0]), AckResult::Denied);
-    // NaN is not message 0 (HEARTBEAT).
-    assert_eq!(send_now(&mut r, request, &[f32::NAN]), AckResult::Denied);
-    assert!(!r.outs.iter().any(|o| matches!(o, Out::Heartbeat { .. })));
-    r.run(0.2);
-    assert_eq!(send_now(&mut r, request, &[251.0]), AckResult::Accepted);
-    // The parameter list at most once a second.
-    let list = |r: &mut Rig| {
-        r.outs.clear();
-        r.ap.handle_gcs(1, GCS, GcsInput::ParamRequestList, r.wall);
-        r.drain();
-        r.outs
-            .iter()
-            .filter(|o| matches!(o, Out::ParamValue { .. }))
-            .count()
-    };
-    assert!(list(&mut r) > 50);
-    assert_eq!(list(&mut r), 0);
-    assert!(said(&r, "PARAM_REQUEST_LIST ignored"), "{:?}", r.texts());
-    r.wall += Duration::from_secs(1);
-    assert!(list(&mut r) > 50);
-}
-
-#[test]
 fn other_commands_and_messages_check_every_field() {
     let mut r = Rig::new("dive.toml");
     r.run(1.5);
@@ -506,21 +390,4 @@ fn top_speeds_of_the_shipped_vehicle() {
         "surge forward, heave down"
     );
     assert!(l.top_yaw_rate > 1.0 && l.top_yaw_rate < 1.2);
-}
-
-#[test]
-fn a_flood_of_bad_commands_is_acked_one_for_one_but_texts_are_rate_limited() {
-    let mut r = Rig::new("dive.toml");
-    r.run(0.5);
-    r.later(5.0);
-    let arm = MavCmd::MAV_CMD_COMPONENT_ARM_DISARM;
-    let mut texts = 0;
-    for _ in 0..100 {
-        assert_eq!(send_now(&mut r, arm, &[f32::NAN]), AckResult::Denied);
-        texts += r.texts().len();
-    }
-    assert_eq!(texts, 10, "the burst of the text budget");
-    r.later(1.0);
-    assert_eq!(send_now(&mut r, arm, &[f32::NAN]), AckResult::Denied);
-    assert!(said(&r, "90 messages suppressed"), "{:?}", r.texts());
 }

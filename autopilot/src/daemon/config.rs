@@ -9,7 +9,7 @@ use model::{Error, Frame, FrameConfig, Problems, Vehicle, VehicleConfig};
 
 use crate::control::{ControllerConfig, ControllersFile};
 use crate::fdi::FdiConfig;
-use crate::gate::GateSettings;
+use crate::gate::NavigationSection;
 
 /// `[mavlink]`.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -194,54 +194,6 @@ pub struct LimitsSection {
     /// (the paper's Section 5) may allow negative depths.
     #[serde(default)]
     pub min_depth: f64,
-}
-
-/// `[navigation]`: the measurement gate (`crate::gate`); every field is optional, its
-/// default that of [`GateSettings`]. Ranges: [`crate::gate::TUNABLES`].
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields, default)]
-pub struct NavigationSection {
-    /// Gate width in mean absolute innovations.
-    pub gate_sigmas: f64,
-    /// Smallest gate on x, y, z (m).
-    pub gate_position: f64,
-    /// Smallest gate on yaw (rad).
-    pub gate_yaw: f64,
-    /// Largest step between two measurement stamps (s).
-    pub max_dt: f64,
-    /// Agreeing refusals are the sensor's new truth after this long (s).
-    pub persist: f64,
-    /// Refusals for this long lose navigation (s).
-    pub timeout: f64,
-}
-
-impl Default for NavigationSection {
-    fn default() -> Self {
-        let g = GateSettings::default();
-        NavigationSection {
-            gate_sigmas: g.sigmas,
-            gate_position: g.floor_position,
-            gate_yaw: g.floor_yaw,
-            max_dt: g.max_dt,
-            persist: g.persist,
-            timeout: g.timeout,
-        }
-    }
-}
-
-impl NavigationSection {
-    /// The gate's settings.
-    pub fn gate(&self) -> GateSettings {
-        GateSettings {
-            sigmas: self.gate_sigmas,
-            floor_position: self.gate_position,
-            floor_yaw: self.gate_yaw,
-            max_dt: self.max_dt,
-            persist: self.persist,
-            timeout: self.timeout,
-            ..GateSettings::default()
-        }
-    }
 }
 
 /// `[fdi]`: thruster fault detection.

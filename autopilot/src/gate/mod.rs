@@ -40,7 +40,7 @@
 
 mod settings;
 
-pub use settings::{GateSettings, TUNABLES, Tunable};
+pub use settings::{GateSettings, NavigationSection, TUNABLES, Tunable};
 
 use model::{Vector4, wrap_angle};
 

@@ -2,6 +2,8 @@
 //! the core-level test files).
 #![allow(dead_code)] // each test file uses part of it
 
+pub mod commands;
+
 use std::path::PathBuf;
 use std::time::Duration;
 
