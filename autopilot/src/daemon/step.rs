@@ -41,6 +41,12 @@ impl Autopilot {
         let verdict = self
             .gate
             .check(m.time_usec, &measured, |dt| controller.predicted(dt));
+        if matches!(
+            verdict,
+            Verdict::Predict { rebased: true, .. } | Verdict::Accept { rebased: true, .. }
+        ) {
+            self.say(Severity::Warning, "Sensor clock restarted: time re-based");
+        }
         let (t, dt, y) = match verdict {
             Verdict::Repeat => return self.last_act,
             Verdict::Hold(why) => {
@@ -55,27 +61,11 @@ impl Autopilot {
                 self.navigation_lost(why);
                 return self.hold_answer(m.time_usec);
             }
-            Verdict::Predict {
-                t,
-                dt,
-                why,
-                rebased,
-            } => {
+            Verdict::Predict { t, dt, why, .. } => {
                 self.refused(why);
-                if rebased {
-                    self.say(Severity::Warning, "Sensor clock restarted: time re-based");
-                }
                 (t, dt, self.controller.predicted(dt))
             }
-            Verdict::Accept {
-                t,
-                dt,
-                shift,
-                rebased,
-            } => {
-                if rebased {
-                    self.say(Severity::Warning, "Sensor clock restarted: time re-based");
-                }
+            Verdict::Accept { t, dt, shift, .. } => {
                 if let Some(d) = shift {
                     self.position_jumped(t, &d);
                 }
