@@ -89,8 +89,8 @@ pub struct Autopilot {
     pub(super) gate: Gate,
     /// Vehicle time of the last STATUSTEXT about a refused measurement.
     pub(super) refusal_reported: Option<f64>,
-    /// Why the last guard or the navigation failsafe tripped (EMERGENCY until armed).
-    pub(super) emergency: Option<String>,
+    /// The last guard or the navigation failsafe tripped (EMERGENCY until armed).
+    pub(super) emergency: bool,
     pub(super) converged_since: Option<f64>,
     pub(super) next_control_t: f64,
     pub(super) last_act: Option<Actuation>,
@@ -134,15 +134,11 @@ impl Autopilot {
             .map(|[lat, lon]| Origin { lat, lon });
         let missions = Protocol::new(
             Mission::default(),
-            mission::items::Limits {
-                max_depth: settings.mission.max_depth,
-                max_distance: settings.mission.max_distance,
-                origin,
-            },
+            super::missions::upload_limits(&settings, origin),
         );
         let allocator = Allocator::new(&cfg.frame);
         let axis_limits = axis_limits(&allocator);
-        let mut ap = Autopilot {
+        Autopilot {
             system_id: cfg.file.mavlink.system_id,
             lockstep: cfg.file.links.lockstep,
             controller: Controller::new(&settings.active_spec(), cfg.vehicle),
@@ -159,7 +155,7 @@ impl Autopilot {
             plant_lost: false,
             gate: Gate::new(cfg.file.navigation.gate()),
             refusal_reported: None,
-            emergency: None,
+            emergency: false,
             converged_since: None,
             next_control_t: 0.0,
             last_act: None,
@@ -185,10 +181,7 @@ impl Autopilot {
             origin,
             mission_dirty: false,
             fdi: Detector::new(cfg.fdi, &cfg.frame, cfg.vehicle),
-        };
-        let limits = ap.mission_limits();
-        ap.missions.set_limits(limits);
-        ap
+        }
     }
 
     /// Control rate when not in lockstep (Hz).
@@ -208,7 +201,7 @@ impl Autopilot {
 
     /// HEARTBEAT's system_status as things stand.
     pub fn state(&self) -> SystemState {
-        if self.plant_lost || self.emergency.is_some() {
+        if self.plant_lost || self.emergency {
             SystemState::Emergency
         } else if self.gcs_failsafe || self.fault_active() {
             SystemState::Critical
@@ -251,8 +244,8 @@ impl Autopilot {
     /// Queues a STATUSTEXT for every ground station (and logs it).
     ///
     /// Below CRITICAL, texts are rate-limited ([`super::statustext`]): one that does not
-    /// fit is only logged at debug level, and the next one that goes out is preceded by a NOTICE with
-    /// the number suppressed.
+    /// fit is only logged at debug level, and the next one that goes out is preceded by
+    /// a NOTICE with the number suppressed.
     pub fn say(&mut self, severity: Severity, text: impl Into<String>) {
         let text = text.into();
         if !matches!(severity, Severity::Critical | Severity::Error) {

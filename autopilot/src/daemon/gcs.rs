@@ -327,7 +327,7 @@ impl Autopilot {
         self.armed_at = now;
         self.fdi.restart(self.vehicle_time());
         self.gcs_failsafe = false;
-        self.emergency = None;
+        self.emergency = false;
         self.controller.reset_law();
         let t = self.vehicle_time();
         self.enter_mode(self.mode, t);

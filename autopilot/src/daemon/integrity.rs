@@ -122,7 +122,7 @@ impl Autopilot {
         let text = format!("{reason}: thrusters off, disarmed");
         self.armed = false;
         self.forget_estimate();
-        self.emergency = Some(reason);
+        self.emergency = true;
         self.say(Severity::Critical, text);
     }
 }

@@ -17,6 +17,7 @@ use super::bridge::{Out, Severity};
 use super::core::{Autopilot, Dest, LinkId};
 use super::mission_wire::Progress;
 use super::modes::FlightMode;
+use super::params::Settings;
 use super::reference::Target;
 
 /// What is persisted: the mission and the origin its global items refer to.
@@ -28,19 +29,20 @@ pub struct Stored {
     pub origin: Option<Origin>,
 }
 
+/// What uploads are checked against with `settings` and `origin`: the deepest point is
+/// min(MIS_MAX_DEPTH, DEPTH_MAX).
+pub(super) fn upload_limits(settings: &Settings, origin: Option<Origin>) -> Limits {
+    Limits {
+        max_depth: settings.mission.max_depth.min(settings.limits.max_depth),
+        max_distance: settings.mission.max_distance,
+        origin,
+    }
+}
+
 impl Autopilot {
-    /// What uploads are checked against: the deepest point is min(MIS_MAX_DEPTH,
-    /// DEPTH_MAX).
+    /// What uploads are checked against.
     pub(super) fn mission_limits(&self) -> Limits {
-        Limits {
-            max_depth: self
-                .settings
-                .mission
-                .max_depth
-                .min(self.settings.limits.max_depth),
-            max_distance: self.settings.mission.max_distance,
-            origin: self.origin,
-        }
+        upload_limits(&self.settings, self.origin)
     }
 
     /// What missions are flown with.
