@@ -92,6 +92,10 @@ const MAX_INTERVAL_US: f64 = 3.6e9;
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct BadInterval(pub String);
 
+/// Slots of [`OnDemand`]: one per stream, then AUTOPILOT_VERSION, the origin and the
+/// parameter list.
+const ON_DEMAND_SLOTS: usize = Stream::ALL.len() + 3;
+
 /// Something sent on request, at most once per its gap.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OnDemand {
@@ -109,9 +113,9 @@ impl OnDemand {
     fn slot(self) -> usize {
         match self {
             OnDemand::Stream(s) => s.index(),
-            OnDemand::Version => 9,
-            OnDemand::Origin => 10,
-            OnDemand::ParamList => 11,
+            OnDemand::Version => Stream::ALL.len(),
+            OnDemand::Origin => Stream::ALL.len() + 1,
+            OnDemand::ParamList => Stream::ALL.len() + 2,
         }
     }
 
@@ -157,7 +161,7 @@ pub struct Scheduler {
     default: [Option<Duration>; 9],
     interval: [Option<Duration>; 9],
     next: [Option<Duration>; 9],
-    sent_on_demand: [Option<Duration>; 12],
+    sent_on_demand: [Option<Duration>; ON_DEMAND_SLOTS],
 }
 
 fn period(hz: f64) -> Option<Duration> {
@@ -182,7 +186,7 @@ impl Scheduler {
             default,
             interval: default,
             next: default.map(|d| d.map(|_| now)),
-            sent_on_demand: [None; 12],
+            sent_on_demand: [None; ON_DEMAND_SLOTS],
         }
     }
 
