@@ -32,7 +32,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn frame(seq: u8, msg: &MavMessage) -> Vec<u8> {
-    plant_sim::bridge::frame(255, 190, seq, msg)
+    link::frame(255, 190, seq, msg)
 }
 
 fn gcs_heartbeat() -> MavMessage {

@@ -118,7 +118,7 @@ fn guided_streams_eq34_like_the_paper() {
     r.run(7.5);
     assert_eq!(r.mode(FlightMode::Guided), AckResult::Accepted);
     r.run(0.5);
-    let traj = mission::PaperTrajectory;
+    let traj = guidance::PaperTrajectory;
     let mut sq = 0.0;
     let all = SetpointUse {
         pos: [true; 3],
@@ -129,7 +129,7 @@ fn guided_streams_eq34_like_the_paper() {
     };
     for _ in 0..5000 {
         let tau = r.t() - 10.0;
-        let ref_ = mission::ReferenceSource::sample(&traj, tau);
+        let ref_ = guidance::ReferenceSource::sample(&traj, tau);
         r.gcs(GcsInput::Setpoint(Setpoint {
             local_ned: true,
             used: all,
@@ -141,7 +141,7 @@ fn guided_streams_eq34_like_the_paper() {
         }));
         for _ in 0..20 {
             let tau = r.t() - 10.0;
-            let x = mission::ReferenceSource::sample(&traj, tau).pos;
+            let x = guidance::ReferenceSource::sample(&traj, tau).pos;
             let mut e = r.plant.state().eta - x;
             e[3] = wrap_angle(e[3]);
             sq += (e[0] * e[0]

@@ -118,7 +118,7 @@ impl Gcs {
     }
 
     fn send(&mut self, msg: &MavMessage) {
-        let f = plant_sim::bridge::frame(255, 190, self.seq, msg);
+        let f = link::frame(255, 190, self.seq, msg);
         self.seq = self.seq.wrapping_add(1);
         self.writer.write_all(&f).unwrap();
     }

@@ -59,7 +59,7 @@ fn excursion(
             r.ap.last_commands()
         );
     }
-    let e = r.ap.debug_estimate();
+    let e = r.ap.estimate();
     assert!(
         e.pos.iter().chain(e.vel.iter()).all(|v| v.is_finite()),
         "{e:?}"
@@ -156,7 +156,7 @@ fn a_persistent_position_jump_holds_where_the_vehicle_is() {
         r.texts()
     );
     // The estimate and the reference are in the sensor's new frame.
-    let e = r.ap.debug_estimate().pos;
+    let e = r.ap.estimate().pos;
     assert!((e[0] - 25.0).abs() < 0.05, "{e}");
     assert!((r.ap.debug_reference().pos[0] - 25.0).abs() < 0.1);
 }

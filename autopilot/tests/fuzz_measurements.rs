@@ -11,7 +11,7 @@
 //!
 //! Checked: no panic; every actuation finite and within [-1, 1] throughout; and once the
 //! glitches end and 0.5 s of normal measurements have come in, the estimate
-//! (`debug_estimate`) is finite and the reference (`debug_reference`) is within 0.1 m
+//! (`estimate`) is finite and the reference (`debug_reference`) is within 0.1 m
 //! (0.1 rad) of where it was: the vehicle holds station.
 //!
 //! CI size (2,000 sequences, about 2*10^4 glitched measurements, a few seconds):
@@ -244,7 +244,7 @@ fn holds(mode: FlightMode, yaw0: f64, glitches: &[Glitch]) -> Result<(), TestCas
         glitch(&mut s, g, &mut last)?;
     }
     s.steady(RESUME)?;
-    let est = s.ap.debug_estimate();
+    let est = s.ap.estimate();
     prop_assert!(
         est.pos
             .iter()

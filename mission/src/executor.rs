@@ -2,7 +2,7 @@
 //!
 //! Each leg goes from where the vehicle's reference is to the item's position along
 //! the straight line, with the distance covered following a jerk-limited profile
-//! ([`crate::profile`]): the reference starts and ends at rest, its position, velocity
+//! ([`guidance::profile`]): the reference starts and ends at rest, its position, velocity
 //! and acceleration are continuous, and it never leaves the line, so the cross-track
 //! error is the controller's alone. Speed, acceleration and jerk along the leg are the
 //! largest that keep the horizontal and vertical components within their limits.
@@ -14,7 +14,7 @@
 use std::collections::VecDeque;
 
 use crate::items::{Command, Item, Mission, Origin};
-use crate::profile::{AxisLimits, Profile};
+use guidance::profile::{AxisLimits, Profile};
 
 /// Limits and defaults of mission flight.
 #[derive(Debug, Clone, Copy, PartialEq)]

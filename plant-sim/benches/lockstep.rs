@@ -95,7 +95,7 @@ fn bench(c: &mut Criterion) {
         let mut reader = MavlinkReader::new(stream);
         let mut seq = 0u8;
         let mut send = |w: &mut TcpStream, msg: &MavMessage| {
-            w.write_all(&bridge::frame(1, 1, seq, msg)).unwrap();
+            w.write_all(&link::frame(1, 1, seq, msg)).unwrap();
             seq = seq.wrapping_add(1);
         };
         send(

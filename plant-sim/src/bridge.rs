@@ -102,20 +102,6 @@ pub fn odometry(m: &Measurement) -> MavMessage {
     })
 }
 
-/// One MAVLink 2 frame of `msg` from (system, component) with sequence number `seq`.
-pub fn frame(system: u8, component: u8, seq: u8, msg: &MavMessage) -> Vec<u8> {
-    let mut raw = mavlink::MAVLinkV2MessageRaw::new();
-    raw.serialize_message(
-        mavlink::MavHeader {
-            system_id: u32::from(system),
-            component_id: component,
-            sequence: seq,
-        },
-        msg,
-    );
-    raw.raw_bytes().to_vec()
-}
-
 /// Yaw (rad) of a yaw-only quaternion `[w, x, y, z]`, as a client decodes ODOMETRY.
 pub fn yaw_of(q: &[f32; 4]) -> f64 {
     let (w, x, y, z) = (q[0] as f64, q[1] as f64, q[2] as f64, q[3] as f64);

@@ -38,9 +38,9 @@ use tracing::{info, warn};
 use crate::Error;
 use crate::fault::Injection;
 use crate::glitch::{SensorGlitch, TimeGlitch};
-use crate::link::Address;
 use crate::plant::Plant;
 use crate::session::Session;
+use link::Address;
 
 /// A decoded MAV_CMD_INJECT_FAILURE.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -191,12 +191,8 @@ impl CommandLink {
             )));
         };
         let io = |e: std::io::Error| Error::Io(format!("command link udpin:{a}: {e}"));
-        let c = CommandLink::bind(
-            crate::link::resolve(a).map_err(io)?,
-            system_id,
-            component_id,
-        )
-        .map_err(io)?;
+        let c = CommandLink::bind(link::resolve(a).map_err(io)?, system_id, component_id)
+            .map_err(io)?;
         println!("command link on udpin:{}", c.local_addr().map_err(io)?);
         let _ = std::io::Write::flush(&mut std::io::stdout());
         Ok(c)
@@ -243,7 +239,7 @@ impl CommandLink {
                 }));
             }
             for ack in acks {
-                let f = crate::bridge::frame(self.system_id, self.component_id, self.seq, &ack);
+                let f = link::frame(self.system_id, self.component_id, self.seq, &ack);
                 self.seq = self.seq.wrapping_add(1);
                 let _ = self.sock.send_to(&f, from);
             }

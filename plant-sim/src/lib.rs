@@ -11,7 +11,6 @@ pub mod command;
 pub mod disturbance;
 pub mod fault;
 pub mod glitch;
-pub mod link;
 pub mod noise;
 pub mod plant;
 pub mod report;

@@ -16,10 +16,10 @@ use tracing::{info, warn};
 
 use crate::bridge::{self, Inbound};
 use crate::command::CommandLink;
-use crate::link::{self, Address, Counting, LinkRead};
 use crate::report::{self, Anomalies, Summary};
 use crate::session::{Mode, Session};
 use crate::{Error, Scenario};
+use link::{self, Address, Counting, LinkRead};
 
 /// How the process runs.
 #[derive(Debug, Clone)]
@@ -86,7 +86,7 @@ impl Io {
     fn send(&mut self, w: &mut impl Write, msg: &MavMessage) -> io::Result<()> {
         let h = self.header;
         self.header.sequence = h.sequence.wrapping_add(1);
-        w.write_all(&bridge::frame(
+        w.write_all(&link::frame(
             h.system_id as u8,
             h.component_id,
             h.sequence,

@@ -183,11 +183,8 @@ fn inject(sock: &UdpSocket, port: u16, p: [f32; 7]) {
         target_component: 197,
         confirmation: 0,
     });
-    sock.send_to(
-        &plant_sim::bridge::frame(250, 190, 0, &msg),
-        ("127.0.0.1", port),
-    )
-    .unwrap();
+    sock.send_to(&link::frame(250, 190, 0, &msg), ("127.0.0.1", port))
+        .unwrap();
     let mut buf = [0u8; 512];
     let (n, _) = sock.recv_from(&mut buf).expect("COMMAND_ACK");
     let mut r = MavlinkReader::new(&buf[..n]);

@@ -15,7 +15,7 @@ use mavlink::dialects::common::{
 use mavlink::{MavlinkReader, MavlinkVersion, Message};
 
 fn frame(msg: &MavMessage) -> Vec<u8> {
-    plant_sim::bridge::frame(1, 1, 0, msg)
+    link::frame(1, 1, 0, msg)
 }
 
 fn answer(time_usec: u64) -> MavMessage {

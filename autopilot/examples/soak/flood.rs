@@ -27,7 +27,7 @@ impl Rng {
 }
 
 pub fn frame(src: (u8, u8), seq: u8, msg: &MavMessage) -> Vec<u8> {
-    plant_sim::bridge::frame(src.0, src.1, seq, msg)
+    link::frame(src.0, src.1, seq, msg)
 }
 
 /// Whether the daemon would take any message in `bytes` as a command.

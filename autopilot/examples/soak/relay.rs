@@ -65,7 +65,7 @@ pub fn relay(listener: TcpListener, plant: u16, r: Arc<Relay>, deadline_us: u64)
                 p.insert(o.time_usec, Instant::now());
                 r2.latest_usec.store(o.time_usec, Relaxed);
             }
-            let f = plant_sim::bridge::frame(h.system_id as u8, h.component_id, h.sequence, &m);
+            let f = link::frame(h.system_id as u8, h.component_id, h.sequence, &m);
             if to_daemon.write_all(&f).is_err() {
                 break;
             }
@@ -79,7 +79,7 @@ pub fn relay(listener: TcpListener, plant: u16, r: Arc<Relay>, deadline_us: u64)
                 r.record(t.elapsed().as_micros() as u64, deadline_us);
             }
         }
-        let f = plant_sim::bridge::frame(h.system_id as u8, h.component_id, h.sequence, &m);
+        let f = link::frame(h.system_id as u8, h.component_id, h.sequence, &m);
         if to_plant.write_all(&f).is_err() {
             break;
         }

@@ -7,9 +7,9 @@ use serde::Deserialize;
 
 use model::{Error, Frame, FrameConfig, Problems, Vehicle, VehicleConfig};
 
-use crate::control::{ControllerConfig, ControllersFile};
-use crate::fdi::FdiConfig;
-use crate::gate::NavigationSection;
+use control::fdi::FdiConfig;
+use control::gate::NavigationSection;
+use control::{ControllerConfig, ControllersFile};
 
 /// `[mavlink]`.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -62,7 +62,7 @@ pub struct ControlSection {
     pub rate_hz: f64,
 }
 
-/// `[reference]`: shaping of setpoint steps (see `daemon::reference`).
+/// `[reference]`: shaping of setpoint steps (see `guidance::shaper`).
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ReferenceSection {
@@ -278,7 +278,7 @@ pub struct DaemonConfig {
 
 /// Checks that `s` is a link address the daemon opens (rust-mavlink notation).
 pub fn check_address(p: &mut Problems, field: &str, s: &str) {
-    if let Err(e) = s.parse::<plant_sim::link::Address>() {
+    if let Err(e) = s.parse::<link::Address>() {
         p.push(field, e);
     }
 }

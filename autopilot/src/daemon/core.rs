@@ -15,24 +15,25 @@
 use std::collections::{BTreeMap, VecDeque};
 use std::time::Duration;
 
+use guidance::Reference;
 use mission::executor::Executor;
 use mission::protocol::Protocol;
-use mission::{Mission, Origin, Reference};
+use mission::{Mission, Origin};
 use model::{Frame, Vector4, Vector6, Vehicle};
 
-use crate::alloc::Allocator;
-use crate::control::{Controller, Output};
-use crate::fdi::Detector;
-use crate::gate::Gate;
+use control::alloc::Allocator;
+use control::control_loop::Detection;
+use control::gate::Gate;
+use control::{ControlLoop, Output};
 
 use super::bridge::{Actuation, Out, Severity, Sticks, SystemState};
 use super::config::{DaemonConfig, GcsAction};
 use super::modes::FlightMode;
 use super::params::{Params, Settings};
-use super::reference::{Limits, Shaper, Target};
 use super::stats::LoopStats;
 use super::statustext::TextBudget;
 use super::telemetry::{Scheduler, Stream};
+use guidance::shaper::{Limits, Shaper, Target};
 
 /// Where an output goes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -76,8 +77,8 @@ pub struct Autopilot {
     pub(super) settings: Settings,
     pub(super) frame: Frame,
     pub(super) vehicle: Vehicle,
-    pub(super) controller: Controller,
-    pub(super) allocator: Allocator,
+    /// Observer, law, fault detector, probe and allocation.
+    pub(super) control: ControlLoop,
     /// Achievable body wrench per axis: (most negative, most positive).
     pub(super) axis_limits: [(f64, f64); 4],
     pub(super) mode: FlightMode,
@@ -119,7 +120,6 @@ pub struct Autopilot {
     pub(super) exec: Option<Executor>,
     pub(super) origin: Option<Origin>,
     pub(super) mission_dirty: bool,
-    pub(super) fdi: Detector,
 }
 
 impl Autopilot {
@@ -136,17 +136,25 @@ impl Autopilot {
             Mission::default(),
             super::missions::upload_limits(&settings, origin),
         );
-        let allocator = Allocator::new(&cfg.frame);
-        let axis_limits = axis_limits(&allocator);
+        let detection = Detection {
+            enabled: settings.fdi.enabled,
+            reallocate: settings.fdi.reallocate,
+        };
+        let control = ControlLoop::new(
+            &settings.active_spec(),
+            cfg.vehicle,
+            &cfg.frame,
+            Some((cfg.fdi, detection)),
+        );
+        let axis_limits = axis_limits(control.allocator());
         Autopilot {
             system_id: cfg.file.mavlink.system_id,
             lockstep: cfg.file.links.lockstep,
-            controller: Controller::new(&settings.active_spec(), cfg.vehicle),
+            control,
             params,
             settings,
             frame: cfg.frame.clone(),
             vehicle: cfg.vehicle,
-            allocator,
             axis_limits,
             mode: FlightMode::Manual,
             armed: false,
@@ -180,7 +188,6 @@ impl Autopilot {
             exec: None,
             origin,
             mission_dirty: false,
-            fdi: Detector::new(cfg.fdi, &cfg.frame, cfg.vehicle),
         }
     }
 
@@ -316,13 +323,9 @@ impl Autopilot {
 
     /// Re-derives everything that depends on the settings.
     pub(super) fn apply_settings(&mut self) {
-        self.controller.retune(&self.settings.active_spec());
+        self.control.retune(&self.settings.active_spec());
         self.gate.set_settings(self.settings.gate);
-        self.fdi.set_threshold(self.settings.fdi.threshold);
-        if self.fdi.config().probe_amplitude != self.settings.fdi.probe {
-            self.fdi.set_probe_amplitude(self.settings.fdi.probe);
-        }
-        self.apply_effectiveness();
+        self.apply_detection();
         let limits = self.limits();
         if let Some(s) = &mut self.shaper {
             s.set_limits(limits);
@@ -451,13 +454,13 @@ impl Autopilot {
             .map_or_else(Reference::default, |s| *s.current())
     }
 
-    /// The current estimate (for tests and diagnostics).
-    pub fn debug_estimate(&self) -> crate::control::Estimate {
-        *self.controller.estimate()
+    /// The current estimate.
+    pub fn estimate(&self) -> control::Estimate {
+        *self.control.estimate()
     }
 
     /// What the measurement gate did so far.
-    pub fn gate_counts(&self) -> crate::gate::GateCounts {
+    pub fn gate_counts(&self) -> control::gate::GateCounts {
         self.gate.counts()
     }
 

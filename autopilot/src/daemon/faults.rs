@@ -1,26 +1,13 @@
 //! Thruster faults in the daemon: the detector in the loop, its declarations as
 //! STATUSTEXT, reallocation over the healthy part, the wrench limits that follow.
 
-use model::{THRUSTERS, Vector4, Vector6};
+use model::Vector6;
 
-use crate::alloc::Allocation;
-use crate::fdi::{Diagnosis, Kind};
+use control::control_loop::Detection;
+use control::fdi::{Diagnosis, Kind, names};
 
 use super::bridge::Severity;
 use super::core::Autopilot;
-
-/// "3", "5 or 6", "1, 4 or 6" (thrusters numbered from 1).
-pub fn names(mask: u8) -> String {
-    let v: Vec<String> = (0..THRUSTERS)
-        .filter(|k| mask & (1 << k) != 0)
-        .map(|k| (k + 1).to_string())
-        .collect();
-    match v.len() {
-        0 => String::new(),
-        1 => v[0].clone(),
-        n => format!("{} or {}", v[..n - 1].join(", "), v[n - 1]),
-    }
-}
 
 /// The STATUSTEXT of a declaration, with its severity: at most 50 characters, one
 /// message, e.g. `Thruster 3 fault: 24% effective (t=15.21s)`; several thrusters named
@@ -58,71 +45,57 @@ pub fn text(d: &Diagnosis) -> (Severity, String) {
 impl Autopilot {
     /// Whether a thruster is believed faulty.
     pub fn fault_active(&self) -> bool {
-        self.fdi.effectiveness().iter().any(|e| *e < 1.0)
-    }
-
-    /// The fault detector's last test (diagnostics).
-    pub fn fdi_test(&self) -> crate::fdi::Test {
-        *self.fdi.last_test()
+        self.control.fault_active()
     }
 
     /// The effectiveness believed for each thruster (0..1).
     pub fn thruster_effectiveness(&self) -> Vector6 {
-        *self.fdi.effectiveness()
+        self.control.effectiveness()
     }
 
-    /// One control period: the detector takes in the measurement; declarations are
-    /// reported and, with FD_REALLOC, the allocation changes.
-    pub(super) fn fdi_step(&mut self, t: f64, y: &Vector4, dt: f64) {
-        let s = self.settings.fdi;
-        if s.reset {
-            self.settings.fdi.reset = false;
-            let was = self.fault_active();
-            self.fdi.reset();
-            self.apply_effectiveness();
-            if was {
-                self.say(
-                    Severity::Notice,
-                    "Thruster faults reset: all thrusters in use",
-                );
-            }
-        }
-        if !s.enabled {
+    /// An operator's reset (FD_RESET) takes effect before the next step: every
+    /// thruster healthy again.
+    pub(super) fn take_fault_reset(&mut self) {
+        if !self.settings.fdi.reset {
             return;
         }
-        self.fdi.step(t, y, dt);
-        while let Some(d) = self.fdi.poll_event() {
+        self.settings.fdi.reset = false;
+        let was = self.fault_active();
+        if self.control.reset_faults() {
+            self.axis_limits = super::core::axis_limits(self.control.allocator());
+        }
+        if was {
+            self.say(
+                Severity::Notice,
+                "Thruster faults reset: all thrusters in use",
+            );
+        }
+    }
+
+    /// The detector's declarations of the last step, as STATUSTEXT; the wrench limits
+    /// follow the allocation.
+    pub(super) fn report_faults(&mut self) {
+        let mut any = false;
+        while let Some(d) = self.control.poll_event() {
             let (severity, text) = text(&d);
             self.say(severity, text);
-            self.apply_effectiveness();
+            any = true;
+        }
+        if any {
+            self.axis_limits = super::core::axis_limits(self.control.allocator());
         }
     }
 
-    /// The allocation with the detector's null-space probe added (FD_PROBE > 0).
-    pub(super) fn fdi_probe(&self, t: f64, a: Allocation) -> Allocation {
-        if self.settings.fdi.enabled && self.settings.fdi.probe > 0.0 {
-            self.allocator.add_within_limits(&a, &self.fdi.probe(t))
-        } else {
-            a
-        }
-    }
-
-    /// What the allocation used after the last step, for the detector.
-    pub(super) fn fdi_applied(&mut self, thrust: &Vector6) {
-        self.fdi.applied(thrust);
-    }
-
-    /// The allocation follows the estimates when reallocation is on, and the wrench
-    /// limits follow the allocation.
-    pub(super) fn apply_effectiveness(&mut self) {
-        let e = if self.settings.fdi.reallocate {
-            *self.fdi.effectiveness()
-        } else {
-            Vector6::repeat(1.0)
+    /// The detector's settings (FD_*) into the loop; the wrench limits follow the
+    /// allocation.
+    pub(super) fn apply_detection(&mut self) {
+        let s = self.settings.fdi;
+        let detection = Detection {
+            enabled: s.enabled,
+            reallocate: s.reallocate,
         };
-        if *self.allocator.effectiveness_scale() != e {
-            self.allocator.set_effectiveness(&e);
-            self.axis_limits = super::core::axis_limits(&self.allocator);
+        if self.control.set_detection(detection, s.threshold, s.probe) {
+            self.axis_limits = super::core::axis_limits(self.control.allocator());
         }
     }
 }
@@ -132,10 +105,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn thrusters_are_named_from_one() {
-        assert_eq!(names(0b000100), "3");
-        assert_eq!(names(0b110000), "5 or 6");
-        assert_eq!(names(0b101001), "1, 4 or 6");
+    fn declarations_fit_one_statustext() {
         let d = Diagnosis {
             kind: Kind::Fault,
             thrusters: 0b110000,

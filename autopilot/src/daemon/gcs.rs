@@ -8,8 +8,8 @@ use model::wrap_angle;
 use super::bridge::{AckResult, Command, CommandRequest, GcsInput, Out, Severity};
 use super::core::{Autopilot, Dest, LinkId};
 use super::modes::FlightMode;
-use super::reference::Target;
 use super::telemetry::{OnDemand, Stream};
+use guidance::shaper::Target;
 
 /// The last command executed, so that a retransmission (higher `confirmation`) is
 /// answered with the same result instead of being executed twice.
@@ -325,10 +325,9 @@ impl Autopilot {
         }
         self.armed = true;
         self.armed_at = now;
-        self.fdi.restart(self.vehicle_time());
         self.gcs_failsafe = false;
         self.emergency = false;
-        self.controller.reset_law();
+        self.control.restart_law(self.vehicle_time());
         let t = self.vehicle_time();
         self.enter_mode(self.mode, t);
         self.say(Severity::Info, "Armed");

@@ -16,7 +16,7 @@
 
 use model::Vector4;
 
-use crate::gate::Refusal;
+use control::gate::Refusal;
 
 use super::bridge::{Actuation, BadMeasurement, Severity};
 use super::core::Autopilot;
@@ -65,8 +65,7 @@ impl Autopilot {
     /// The position sensor jumped by `d` (m, rad) for good: the estimate follows it and
     /// the vehicle holds where it is.
     pub(super) fn position_jumped(&mut self, t: f64, d: &Vector4) {
-        self.controller.shift(d);
-        self.fdi.restart(t);
+        self.control.shift(t, d);
         let horizontal = d[0].hypot(d[1]);
         self.say(
             Severity::Critical,
@@ -97,7 +96,7 @@ impl Autopilot {
     /// non-finite estimate, is never sent.
     pub(super) fn guard(&mut self, act: Actuation) -> Actuation {
         let bad_command = act.commands.iter().any(|c| !c.is_finite() || c.abs() > 1.0);
-        let e = self.controller.estimate();
+        let e = self.control.estimate();
         let bad_estimate = [e.pos, e.vel, e.disturbance, e.bandwidth]
             .iter()
             .any(|v| v.iter().any(|x| !x.is_finite()));

@@ -13,12 +13,12 @@
 
 use model::{Frame, Problems, Vehicle};
 
-use crate::alloc::Allocator;
+use control::alloc::Allocator;
 
 use super::bridge::Setpoint;
 use super::config::{MissionSection, ReferenceSection};
 use super::core::axis_limits;
-use super::reference::Target;
+use guidance::shaper::Target;
 
 /// The vehicle's limits: configured depths, top speeds derived from the frame.
 #[derive(Debug, Clone, Copy, PartialEq)]

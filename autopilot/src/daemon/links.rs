@@ -1,6 +1,6 @@
 //! Ground-station links on tokio: each link (or TCP client) is a task that decodes
 //! frames into [`Inbound`] events for the core task and writes the frames the core
-//! encodes for it. Addresses are rust-mavlink strings (`plant_sim::link::Address`):
+//! encodes for it. Addresses are rust-mavlink strings (`link::Address`):
 //! `udpin:`, `udpout:`, `tcpin:` (any number of clients), `tcpout:` and `serial:DEV:BAUD`
 //! (8N1, reopened when the device comes back).
 
@@ -9,10 +9,10 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::Duration;
 
+use link::{Address, resolve};
 use mavlink::dialects::common::MavMessage;
 use mavlink::error::MessageReadError;
 use mavlink::{AsyncMavlinkReader, MavHeader, MavlinkReader};
-use plant_sim::link::{Address, resolve};
 use tokio::io::AsyncWriteExt;
 use tokio::net::{TcpListener, TcpStream, UdpSocket};
 use tokio::sync::mpsc;

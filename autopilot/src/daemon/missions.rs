@@ -18,7 +18,7 @@ use super::core::{Autopilot, Dest, LinkId};
 use super::mission_wire::Progress;
 use super::modes::FlightMode;
 use super::params::Settings;
-use super::reference::Target;
+use guidance::shaper::Target;
 
 /// What is persisted: the mission and the origin its global items refer to.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -299,7 +299,7 @@ impl Autopilot {
 
     /// One control period in AUTO: the executor's target into the shaper.
     pub(super) fn mission_step(&mut self, t: f64) {
-        let est = self.controller.estimate().pos;
+        let est = self.control.estimate().pos;
         let (Some(exec), Some(shaper)) = (self.exec.as_mut(), self.shaper.as_mut()) else {
             return;
         };

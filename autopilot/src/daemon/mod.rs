@@ -5,7 +5,7 @@
 //!   outputs polled);
 //! * [`bridge`], [`commands`], [`outbound`], [`mission_wire`]: MAVLink messages to and
 //!   from the daemon's own types;
-//! * [`reference`], [`telemetry`], [`params`], [`limits`], [`modes`], [`stats`]: the
+//! * [`telemetry`], [`params`], [`limits`], [`modes`], [`stats`]: the
 //!   parts;
 //! * [`run`], [`links`], [`persist`]: the I/O edge (tokio, sockets, files).
 
@@ -24,7 +24,6 @@ pub mod modes;
 pub mod outbound;
 pub mod params;
 pub mod persist;
-pub mod reference;
 pub mod run;
 pub mod setpoints;
 pub mod stats;

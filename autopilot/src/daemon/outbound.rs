@@ -2,12 +2,13 @@
 //! encoding (the other half of [`super::bridge`]).
 #![allow(deprecated)] // MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT is what the issue asks for
 
+use guidance::Reference;
 use mavlink::dialects::common::{
     self as mav, MavAutopilot, MavCmd, MavFrame, MavMessage, MavModeFlag, MavParamType,
     MavProtocolCapability, MavResult, MavSeverity, MavState, MavSysStatusSensor, MavType,
     PositionTargetTypemask,
 };
-use mission::{Origin, Reference};
+use mission::Origin;
 
 use super::mission_wire::{self, Progress};
 

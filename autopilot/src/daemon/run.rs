@@ -7,10 +7,10 @@ use std::future::Future;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+use link::{Address, resolve};
 use mavlink::AsyncMavlinkReader;
 use mavlink::dialects::common::{self as mav, MavMessage};
 use mavlink::error::MessageReadError;
-use plant_sim::link::{Address, resolve};
 use tokio::io::AsyncWriteExt;
 use tokio::net::tcp::{OwnedReadHalf, OwnedWriteHalf};
 use tokio::net::{TcpListener, TcpStream};
@@ -53,7 +53,7 @@ struct Encoder {
 impl Encoder {
     fn frame(&mut self, link: Option<LinkId>, msg: &MavMessage) -> Vec<u8> {
         let seq = self.seq.entry(link).or_insert(0);
-        let f = plant_sim::bridge::frame(self.system_id, self.component_id, *seq, msg);
+        let f = link::frame(self.system_id, self.component_id, *seq, msg);
         *seq = seq.wrapping_add(1);
         f
     }

@@ -7,7 +7,7 @@ use super::bridge::{Setpoint, Severity};
 use super::core::Autopilot;
 use super::limits::{SetpointBounds, check_setpoint};
 use super::modes::FlightMode;
-use super::reference::Target;
+use guidance::shaper::Target;
 
 impl Autopilot {
     /// MAV_CMD_DO_CHANGE_SPEED: REF_VEL_XY (types 0, 1) or REF_VEL_Z (2, 3), within the

@@ -2,23 +2,24 @@
 
 use std::time::Duration;
 
-use mission::Reference;
-use model::{Vector4, Vector6, body_to_earth, earth_to_body, wrap_angle};
+use guidance::Reference;
+use model::{Vector4, body_to_earth, wrap_angle};
 
-use crate::control::Output;
+use control::Output;
+use control::control_loop::Manual;
 
-use crate::gate::Verdict;
+use control::gate::Verdict;
 
 use super::bridge::{Actuation, Measurement, Severity};
 use super::core::{Autopilot, Last};
 use super::modes::FlightMode;
-use super::reference::{Shaper, Target};
+use guidance::shaper::{Shaper, Target};
 
 impl Autopilot {
     /// The fast path: a measurement from the plant. Returns the controls to send back
     /// (every measurement in lockstep, every control period otherwise).
     ///
-    /// The measurement goes through the gate (`crate::gate`) first: a repeat is answered
+    /// The measurement goes through the gate (`control::gate`) first: a repeat is answered
     /// as before, one refused for its time changes nothing (the previous thrust is held),
     /// one refused for its value is replaced by the estimate's prediction. A position
     /// jump that persists shifts the estimate and holds where the vehicle is; refusals
@@ -30,17 +31,17 @@ impl Autopilot {
             self.restart_estimate();
             self.say(Severity::Notice, "Plant link recovered (disarmed)");
         }
-        let est_yaw = self.controller.estimate().pos[3];
+        let est_yaw = self.control.estimate().pos[3];
         let yaw = if self.last.is_some() {
             est_yaw + wrap_angle(m.yaw - est_yaw)
         } else {
             m.yaw
         };
         let measured = Vector4::new(m.pos[0], m.pos[1], m.pos[2], yaw);
-        let controller = &self.controller;
+        let control = &self.control;
         let verdict = self
             .gate
-            .check(m.time_usec, &measured, |dt| controller.predicted(dt));
+            .check(m.time_usec, &measured, |dt| control.predicted(dt));
         if matches!(
             verdict,
             Verdict::Predict { rebased: true, .. } | Verdict::Accept { rebased: true, .. }
@@ -63,7 +64,7 @@ impl Autopilot {
             }
             Verdict::Predict { t, dt, why, .. } => {
                 self.refused(why);
-                (t, dt, self.controller.predicted(dt))
+                (t, dt, self.control.predicted(dt))
             }
             Verdict::Accept { t, dt, shift, .. } => {
                 if let Some(d) = shift {
@@ -77,14 +78,14 @@ impl Autopilot {
             time_usec: m.time_usec,
             wall: now,
         });
-        let dt = if self.controller.estimate().bandwidth == Vector4::zeros() || dt <= 0.0 {
+        let dt = if self.control.estimate().bandwidth == Vector4::zeros() || dt <= 0.0 {
             1e-3
         } else {
             dt
         };
         let control_now = self.lockstep || t + 1e-9 >= self.next_control_t;
         if !control_now {
-            let _ = self.controller.observe_held(&y, dt);
+            let _ = self.control.observe_held(&y, dt);
             self.track_convergence(t, &y, matches!(verdict, Verdict::Accept { .. }));
             return None;
         }
@@ -127,7 +128,7 @@ impl Autopilot {
     /// Forgets the estimate, the gate's time base and everything derived from them; the
     /// next measurement starts them again.
     pub(super) fn forget_estimate(&mut self) {
-        self.controller.reset();
+        self.control.reset();
         self.gate.restart();
         self.shaper = None;
         self.last_act = None;
@@ -140,7 +141,7 @@ impl Autopilot {
             self.converged_since = None;
             return;
         }
-        let est = self.controller.estimate();
+        let est = self.control.estimate();
         let mut e = y - est.pos;
         e[3] = wrap_angle(e[3]);
         if e.amax() <= self.settings.arming.max_innovation {
@@ -164,16 +165,16 @@ impl Autopilot {
             armed: false,
             lockstep,
         };
+        self.take_fault_reset();
         if !self.armed || self.plant_lost {
-            self.fdi_applied(&Vector6::zeros());
-            self.fdi_step(t, y, dt);
-            let est = self.controller.observe(y, dt).unwrap_or_default();
+            let est = self.control.observe(t, y, dt).unwrap_or_default();
+            self.report_faults();
             self.last_out = Some(Output {
                 estimate: est,
                 ..Default::default()
             });
             self.last_wrench = Vector4::zeros();
-            if self.shaper.is_none() && self.controller.estimate().bandwidth != Vector4::zeros() {
+            if self.shaper.is_none() && self.control.estimate().bandwidth != Vector4::zeros() {
                 self.shaper = Some(Shaper::new(self.limits(), t, est.pos));
             }
             if let Some(s) = &mut self.shaper {
@@ -186,7 +187,7 @@ impl Autopilot {
             self.mission_step(t);
         }
         let controlled = self.mode.controlled();
-        let est = *self.controller.estimate();
+        let est = *self.control.estimate();
         let limits = self.limits();
         let shaper = self
             .shaper
@@ -199,29 +200,24 @@ impl Autopilot {
                 r.acc[i] = 0.0;
             }
         }
-        let out = match self.controller.step(y, &r, dt) {
-            Ok(o) => o,
+        let manual = Manual {
+            manual: controlled.map(|c| !c),
+            force: if controlled.iter().all(|c| *c) {
+                Vector4::zeros()
+            } else {
+                body_to_earth(y[3], &self.manual_wrench(now))
+            },
+        };
+        let a = match self.control.step(t, y, &r, dt, &manual) {
+            Ok(a) => a,
             Err(e) => {
                 self.trip(format!("Control step refused: {e}"));
                 return disarmed(self.lockstep);
             }
         };
-        let mut force = out.force;
-        if controlled.iter().any(|c| !c) {
-            let manual = body_to_earth(y[3], &self.manual_wrench(now));
-            for i in 0..4 {
-                if !controlled[i] {
-                    force[i] = manual[i];
-                }
-            }
-        }
-        self.fdi_step(t, y, dt);
-        let a = self.allocator.allocate(&earth_to_body(y[3], &force));
-        let a = self.fdi_probe(t, a);
-        self.controller.applied(&a.achieved);
-        self.fdi_applied(&a.thrust);
+        self.report_faults();
         self.last_wrench = a.achieved;
-        self.last_out = Some(out);
+        self.last_out = Some(a.output);
         Actuation {
             time_usec,
             commands: std::array::from_fn(|k| self.frame.command_of_thrust(k, a.thrust[k])),

@@ -1,6 +1,6 @@
 //! The content of the telemetry streams (when they go out is `telemetry::Scheduler`'s).
 
-use mission::Reference;
+use guidance::Reference;
 
 use super::bridge::Out;
 use super::core::{Autopilot, Dest};

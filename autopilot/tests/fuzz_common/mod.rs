@@ -322,7 +322,7 @@ pub fn check_actuation(a: &Actuation) -> Result<(), TestCaseError> {
 
 /// One MAVLink 2 frame of `msg` from `source`.
 pub fn frame(source: (u8, u8), seq: u8, msg: &MavMessage) -> Vec<u8> {
-    plant_sim::bridge::frame(source.0, source.1, seq, msg)
+    link::frame(source.0, source.1, seq, msg)
 }
 
 /// An output encodes to frames that decode back to the same bytes (what a ground station

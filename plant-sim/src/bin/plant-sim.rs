@@ -10,8 +10,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::{Context, Result, bail};
 use clap::Parser;
 
+use link::Address;
 use plant_sim::Scenario;
-use plant_sim::link::Address;
 use plant_sim::server::{self, Options};
 use plant_sim::session::Mode;
 

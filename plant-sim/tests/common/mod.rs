@@ -137,7 +137,7 @@ impl Client {
     }
 
     pub fn send(&mut self, msg: &MavMessage) {
-        let f = plant_sim::bridge::frame(1, 1, self.seq, msg);
+        let f = link::frame(1, 1, self.seq, msg);
         self.seq = self.seq.wrapping_add(1);
         self.writer.write_all(&f).unwrap();
     }

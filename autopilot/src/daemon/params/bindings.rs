@@ -1,7 +1,7 @@
 //! How each parameter reads and writes its field of [`Settings`].
 
-use crate::control::ControllerConfig;
-use crate::control::config::{FilterConfig, LawConfig, ObserverConfig};
+use control::ControllerConfig;
+use control::config::{FilterConfig, LawConfig, ObserverConfig};
 
 use super::super::config::GcsAction;
 use super::{Binding, Faeso, Law, SCHEMES, Settings};

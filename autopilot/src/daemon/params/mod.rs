@@ -87,7 +87,7 @@ pub(super) enum Binding {
     FdThresh,
     FdReset,
     FdProbe,
-    /// Tunable `i` of `crate::gate::TUNABLES`.
+    /// Tunable `i` of `control::gate::TUNABLES`.
     Nav(usize),
 }
 
@@ -333,7 +333,7 @@ impl Params {
         ] {
             add(id.into(), Real32, min, max, b);
         }
-        for (i, t) in crate::gate::TUNABLES.iter().enumerate() {
+        for (i, t) in control::gate::TUNABLES.iter().enumerate() {
             add(t.param.into(), Real32, t.min, t.max, B::Nav(i));
         }
         add("FS_GCS_ENABLE".into(), Int32, 0.0, 1.0, B::FsGcsEnable);

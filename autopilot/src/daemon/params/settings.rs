@@ -1,9 +1,9 @@
 //! [`Settings`]: everything the parameters view, and the vehicle limits they are
 //! checked against.
 
-use crate::alloc::Allocator;
-use crate::control::{ControllerConfig, ControllerSpec};
-use crate::gate::GateSettings;
+use control::alloc::Allocator;
+use control::gate::GateSettings;
+use control::{ControllerConfig, ControllerSpec};
 
 use super::super::config::{
     ArmingSection, DaemonConfig, FailsafeSection, ManualSection, MissionSection, ReferenceSection,

@@ -1,0 +1,283 @@
+//! The control loop: observer, law, fault detector, null-space probe and allocation in
+//! one pure step. The daemon, the paper reproduction, the fault-detection campaign and
+//! every in-process test step this type and nothing else, so every figure is made by
+//! the loop the vehicle flies.
+//!
+//! One [`ControlLoop::step`], at the instant `t` (s) of a measurement `y` (m, rad)
+//! taken `dt` (s) after the previous one, with the reference `r`:
+//! 1. the [`Controller`] (observer, then law) gives an earth-frame force; axes the
+//!    caller flies by hand ([`Manual`]) take the caller's force instead;
+//! 2. the fault detector takes in `y`; a declaration that changes the believed
+//!    effectiveness reallocates at once (when reallocation is on), and waits in
+//!    [`ControlLoop::poll_event`];
+//! 3. the allocation turns the body wrench `J(psi_y)^T tau` into six thrusts within
+//!    their limits, and the detector's probe is added within the limits left;
+//! 4. the wrench actually achieved goes back to the observer (its input over the next
+//!    interval) and the thrusts to the detector.
+//!
+//! No heap allocation per step; the detector's declarations wait in a queue allocated
+//! once.
+
+use guidance::Reference;
+use model::{Frame, Vector4, Vector6, Vehicle, earth_to_body};
+
+use crate::alloc::{Allocation, Allocator};
+use crate::eso::Estimate;
+use crate::fdi::{Detector, Diagnosis, FdiConfig};
+use crate::{Controller, ControllerSpec, Output, StepError};
+
+/// How the loop uses its fault detector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Detection {
+    /// The detector runs (its tests, declarations and probe).
+    pub enabled: bool,
+    /// The allocation follows the detector's effectiveness estimates (otherwise it
+    /// assumes every thruster healthy).
+    pub reallocate: bool,
+}
+
+/// Axes flown by hand: where `manual[i]` is set, the earth-frame force `force[i]`
+/// (N, N m) replaces the law's.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Manual {
+    /// Which axes (x, y, z, psi) are manual.
+    pub manual: [bool; 4],
+    /// Their force, earth frame (N, N m).
+    pub force: Vector4,
+}
+
+/// What one step gives the thrusters.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Step {
+    /// The controller's output (law force, estimate, filter bandwidth).
+    pub output: Output,
+    /// The earth-frame force asked of the allocation (the law's, with manual axes
+    /// replaced) (N, N m).
+    pub force: Vector4,
+    /// Thrust per thruster, within limits, probe included (N).
+    pub thrust: Vector6,
+    /// Body wrench those thrusts achieve (N, N m).
+    pub achieved: Vector4,
+    /// Bit k set when thruster k was at a limit in the allocation.
+    pub saturated: u8,
+}
+
+/// Observer, law, fault detector, probe and allocation.
+#[derive(Debug, Clone)]
+pub struct ControlLoop {
+    controller: Controller,
+    allocator: Allocator,
+    detector: Option<Detector>,
+    detection: Detection,
+}
+
+impl ControlLoop {
+    /// A loop flying `spec` on `frame`, its model the `vehicle` nominal parameters, with
+    /// a fault detector when `fdi` is given.
+    pub fn new(
+        spec: &ControllerSpec,
+        vehicle: Vehicle,
+        frame: &Frame,
+        fdi: Option<(FdiConfig, Detection)>,
+    ) -> Self {
+        let (detector, detection) = match fdi {
+            Some((cfg, d)) => (Some(Detector::new(cfg, frame, vehicle)), d),
+            None => (
+                None,
+                Detection {
+                    enabled: false,
+                    reallocate: false,
+                },
+            ),
+        };
+        ControlLoop {
+            controller: Controller::new(spec, vehicle),
+            allocator: Allocator::new(frame),
+            detector,
+            detection,
+        }
+    }
+
+    /// The controller (observer and law).
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// The observer's current estimate.
+    pub fn estimate(&self) -> &Estimate {
+        self.controller.estimate()
+    }
+
+    /// The allocator, with the effectiveness it currently assumes.
+    pub fn allocator(&self) -> &Allocator {
+        &self.allocator
+    }
+
+    /// The fault detector, when the loop has one.
+    pub fn detector(&self) -> Option<&Detector> {
+        self.detector.as_ref()
+    }
+
+    /// How the detector is used.
+    pub fn detection(&self) -> Detection {
+        self.detection
+    }
+
+    /// One control step (see the module header). A refused step (non-finite `y` or
+    /// `r`, `dt <= 0`) changes nothing.
+    #[inline]
+    pub fn step(
+        &mut self,
+        t: f64,
+        y: &Vector4,
+        r: &Reference,
+        dt: f64,
+        manual: &Manual,
+    ) -> Result<Step, StepError> {
+        let output = self.controller.step(y, r, dt)?;
+        let mut force = output.force;
+        for i in 0..4 {
+            if manual.manual[i] {
+                force[i] = manual.force[i];
+            }
+        }
+        self.detect(t, y, dt);
+        let a = self.allocator.allocate(&earth_to_body(y[3], &force));
+        let a = self.with_probe(t, a);
+        self.controller.applied(&a.achieved);
+        if let Some(d) = &mut self.detector {
+            d.applied(&a.thrust);
+        }
+        Ok(Step {
+            output,
+            force,
+            thrust: a.thrust,
+            achieved: a.achieved,
+            saturated: a.saturated,
+        })
+    }
+
+    /// A step with the thrusters off (disarmed): the detector is told nothing was
+    /// commanded, then takes in `y`; the observer runs with no force applied.
+    pub fn observe(&mut self, t: f64, y: &Vector4, dt: f64) -> Result<Estimate, StepError> {
+        if let Some(d) = &mut self.detector {
+            d.applied(&Vector6::zeros());
+        }
+        self.detect(t, y, dt);
+        self.controller.observe(y, dt)
+    }
+
+    /// Runs the observer only, keeping the applied force: for measurements between two
+    /// control steps when the control rate is below the sensor rate.
+    pub fn observe_held(&mut self, y: &Vector4, dt: f64) -> Result<Estimate, StepError> {
+        self.controller.observe_held(y, dt)
+    }
+
+    /// The measurement (m, rad) the observer expects `dt` (s) after its last update.
+    pub fn predicted(&self, dt: f64) -> Vector4 {
+        self.controller.predicted(dt)
+    }
+
+    /// The next declaration of the fault detector.
+    pub fn poll_event(&mut self) -> Option<Diagnosis> {
+        self.detector.as_mut().and_then(Detector::poll_event)
+    }
+
+    /// Forgets the estimate and the law's state (e.g. after a link loss).
+    pub fn reset(&mut self) {
+        self.controller.reset();
+    }
+
+    /// Restarts the law (filters, integrals, adaptive gains), the estimate kept, and the
+    /// detector's window from `t` (s): at arming.
+    pub fn restart_law(&mut self, t: f64) {
+        if let Some(d) = &mut self.detector {
+            d.restart(t);
+        }
+        self.controller.reset_law();
+    }
+
+    /// The sensor's frame moved for good by `d` (m, rad): the estimate follows and the
+    /// detector's window restarts at `t` (s).
+    pub fn shift(&mut self, t: f64, d: &Vector4) {
+        self.controller.shift(d);
+        if let Some(det) = &mut self.detector {
+            det.restart(t);
+        }
+    }
+
+    /// New gains of the same scheme (or a new scheme), the estimate kept.
+    pub fn retune(&mut self, spec: &ControllerSpec) {
+        self.controller.retune(spec);
+    }
+
+    /// New detector settings: its threshold and probe amplitude, whether it runs and
+    /// whether the allocation follows it. Returns whether the allocation changed.
+    pub fn set_detection(&mut self, detection: Detection, threshold: f64, probe: f64) -> bool {
+        self.detection = detection;
+        if let Some(d) = &mut self.detector {
+            d.set_threshold(threshold);
+            if d.config().probe_amplitude != probe {
+                d.set_probe_amplitude(probe);
+            }
+        }
+        self.follow_effectiveness()
+    }
+
+    /// Every thruster healthy again (an operator's reset). Returns whether the
+    /// allocation changed.
+    pub fn reset_faults(&mut self) -> bool {
+        if let Some(d) = &mut self.detector {
+            d.reset();
+        }
+        self.follow_effectiveness()
+    }
+
+    /// Whether a thruster is believed faulty.
+    pub fn fault_active(&self) -> bool {
+        self.detector
+            .as_ref()
+            .is_some_and(|d| d.effectiveness().iter().any(|e| *e < 1.0))
+    }
+
+    /// The effectiveness believed for each thruster (0..1; all 1 without a detector).
+    pub fn effectiveness(&self) -> Vector6 {
+        self.detector
+            .as_ref()
+            .map_or(Vector6::repeat(1.0), |d| *d.effectiveness())
+    }
+
+    fn detect(&mut self, t: f64, y: &Vector4, dt: f64) {
+        if !self.detection.enabled {
+            return;
+        }
+        if let Some(d) = &mut self.detector {
+            d.step(t, y, dt);
+        }
+        self.follow_effectiveness();
+    }
+
+    /// The allocation assumes the detector's estimates when reallocation is on, every
+    /// thruster healthy otherwise. Returns whether that changed.
+    fn follow_effectiveness(&mut self) -> bool {
+        let e = if self.detection.reallocate {
+            self.effectiveness()
+        } else {
+            Vector6::repeat(1.0)
+        };
+        if *self.allocator.effectiveness_scale() == e {
+            return false;
+        }
+        self.allocator.set_effectiveness(&e);
+        true
+    }
+
+    fn with_probe(&self, t: f64, a: Allocation) -> Allocation {
+        match &self.detector {
+            Some(d) if self.detection.enabled && d.config().probe_amplitude > 0.0 => {
+                self.allocator.add_within_limits(&a, &d.probe(t))
+            }
+            _ => a,
+        }
+    }
+}

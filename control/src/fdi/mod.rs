@@ -1,0 +1,424 @@
+//! Thruster fault detection, isolation and effectiveness estimation.
+//!
+//! # What a fault looks like
+//! The allocation asks thruster `k` for `f_k` and assumes it delivers `e_hat_k f_k`
+//! (`e_hat` = the effectiveness believed so far, 1 when healthy). If it delivers
+//! `e_k f_k`, the body wrench falls short by `(e_k - e_hat_k) f_k B_k` (`B_k` = column
+//! `k` of the effectiveness matrix), and an extended state observer, which lumps
+//! whatever its model does not explain into its disturbance estimate, sees exactly that
+//! on top of the external disturbance, filtered by its own dynamics: for a linear ESO
+//! with its triple pole at `-w`, the estimate of a disturbance step follows
+//! `w^3 / (s + w)^3`.
+//!
+//! # Detection and isolation: a windowed GLR test
+//! A diagnostic ESO of fixed bandwidth runs beside the controller's (the FAESO adapts
+//! its bandwidth, which would blur the signature), told the wrench of healthy thrusters
+//! (`B f`, with their lag). Its disturbance estimate, as a body wrench, less the faults
+//! already known (`B_k F_w[(e_hat_k(t) - 1) f_k]`, each change of a belief from its
+//! estimated onset on, so that a declaration leaves no transient behind: see `known`),
+//! is the residual `r`. Every `sample_period` the detector takes the last
+//! `window` seconds of `r` and of the thrusts and tests, for each thruster `k` and each
+//! candidate onset `t0` from `min_lag` to `max_lag` back, the model
+//!
+//! ```text
+//! r_c(t) = P_c(t) + g_c F_w[w_c](t)  +  de_k B_ck u_k(t),   u_k = F_w[f_k(t) H(t - t0)]
+//! ```
+//!
+//! per channel `c` (x, y, z, psi): a background of a polynomial `P_c` (degree
+//! `degree`: the external disturbance, smooth over a fraction of a second) and of the
+//! wrench the observer was told, `w_c`, through it (a model error proportional to the
+//! command, a wrong mass above all, scales the told wrench, known faults or not), plus a change `de_k` of the effectiveness of
+//! thruster `k` at `t0`, seen through the observer's filter `F_w` (three first-order
+//! stages with a trapezoidal input, within 1 % of the continuous filter up to 4 Hz at
+//! the 5 ms test period; the plain recursion was 5 % off at 1 Hz). With channel weights
+//! `1 / sigma_c^2` (sigma the larger of the configured floor and the RMS the background
+//! left in recent healthy windows), the least-squares `de_k` and the generalized
+//! likelihood ratio `S_k` (twice the log-likelihood ratio: the weighted energy the
+//! fault explains beyond the background) have closed forms. A change is declared when
+//! the best `S` exceeds `threshold` with `|de| >= min_change` on `confirm` agreeing
+//! tests, once its onset is `max_lag` old (the estimate then rests on the longest
+//! stretch after it).
+//!
+//! # The noise of the measurement
+//! The observer's disturbance estimate amplifies position noise roughly as `w^3` (its
+//! variance per sample is `(3/16) sigma^2 h w^5` for white noise of variance `sigma^2`
+//! at period `h`) and colours it in the band where faults show, so a scale learned
+//! as a per-sample RMS understates what the test sees. The scale learned from healthy
+//! windows is therefore taken along a change's time course (`glr`), and its floor per
+//! channel is the larger of the configured `sigma` and `noise_margin` times what the
+//! measurement noise, estimated online from the third difference of the pose, puts
+//! along that time course through the discrete observer (`noise`, with the
+//! derivation). At the paper's noise (1e-5 m) the configured floor is the larger; at
+//! 1e-4 m and more the noise's.
+//!
+//! # The cascade guard
+//! Declarations alone never take the vehicle below what it needs to hold station: a
+//! loss of a thruster outside the last loss's set within `cascade_time` s of it, or
+//! one after which the thrusters in use could no longer span the four degrees of
+//! freedom or give the recent mean wrench within their limits, is reported as the
+//! detector's fault (`Kind::Inconsistent`) and changes nothing (`guard`).
+//!
+//! # A change no thruster explains
+//! A disturbance may change abruptly too (switched on, a collision, a snagged tether).
+//! A thruster's change is only taken as one when its column, at its best onset, explains
+//! at least `consistency` of what a change of free direction explains (every channel its
+//! own size: with the thruster's time course, or a plain step at the best onset of
+//! any), less `threshold` (the free change's extra freedom fits noise too). A
+//! significant change that no thruster passes is external: nothing is declared and the
+//! window starts over as after a declaration (the controller's reaction to it, through
+//! a model error, fades meanwhile). A change along a column (a push along a
+//! thruster's line of action) cannot be told from that thruster's fault.
+//!
+//! # What can and cannot be told apart
+//! Only the direction `B_k` (in the weighted metric) distinguishes thrusters. Columns
+//! that are parallel cannot be told apart by any residual test: in the 4-DOF model the
+//! two vertical thrusters of both shipped frames push along heave alone, with the same
+//! column. They form a group, computed from the geometry at start; a fault there is
+//! reported as the group ("thruster 5 or 6") and its loss shared equally between them,
+//! which is exact for the wrench and for the capacity when their columns and limits are
+//! equal; once a member is switched off, the others are tested alone. Beyond the static groups, when another thruster explains the residual almost
+//! as well (`S_j > S_best - separation` and `S_j >= ambiguity S_best`), the detector
+//! reports the ambiguous set and changes nothing. A thruster that is switched off
+//! (dead, removed from the allocation) is never commanded again, so its recovery
+//! cannot be observed: `reset` restores it.
+//!
+//! # Active probing (experimental, off by default)
+//! With `probe_amplitude` > 0 the allocation adds a null-space sinusoid (`probe`): a
+//! fault then shows whatever its thruster carries, and the thrusters of a group get
+//! different signals. A group's fault is still declared for the group by the change
+//! test, which leaves the group alone for `resolve_time` while the share test
+//! (`share`) names the thruster.
+//!
+//! Pure code: time, the measurement and the thrusts come in as arguments; no
+//! allocation after construction.
+
+// Index loops over samples, channels and thrusters mirror the equations.
+#![allow(clippy::needless_range_loop)]
+
+use std::collections::VecDeque;
+
+use model::{DOF, Effectiveness, Frame, THRUSTERS, Vector4, Vector6, Vehicle, earth_to_body};
+
+use crate::{Bandwidth, Observer};
+
+mod config;
+mod decide;
+mod diagnosis;
+mod glr;
+mod guard;
+mod known;
+mod noise;
+mod probe;
+mod share;
+
+pub use config::FdiConfig;
+use decide::Candidate;
+pub use diagnosis::{Diagnosis, Kind, names};
+use glr::{Filter3, basis};
+pub use probe::Probe;
+
+/// Largest window (samples).
+pub const MAX_SAMPLES: usize = 128;
+
+/// The best explanation found in the last test (for telemetry and tuning).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Test {
+    /// Largest statistic over thrusters and onsets.
+    pub statistic: f64,
+    /// Its thruster (0-based).
+    pub thruster: usize,
+    /// Its effectiveness change.
+    pub change: f64,
+    /// Its onset (s).
+    pub onset: f64,
+    /// The best statistic of a thruster outside the best one's group.
+    pub runner_up: f64,
+    /// The newest residual (body wrench, N and N m).
+    pub residual: [f64; DOF],
+    /// The residual scale the test used per channel (N, N, N, N m).
+    pub scale: [f64; DOF],
+    /// Of which the measured noise's part (N, N, N, N m), see `noise`.
+    pub noise_scale: [f64; DOF],
+}
+
+/// The detector.
+#[derive(Debug, Clone)]
+pub struct Detector {
+    cfg: FdiConfig,
+    b: Effectiveness,
+    lag: Vector6,
+    groups: [u8; THRUSTERS],
+    weight: Vector4,
+    scale: Vector4,
+    vehicle: Vehicle,
+    observer: Observer,
+    noise: noise::Noise,
+    alloc: crate::alloc::Allocator,
+    last_loss: Option<(f64, u8)>,
+    thrust: Vector6,
+    lagged: Vector6,
+    known: [Filter3; THRUSTERS],
+    filtered: [Filter3; THRUSTERS],
+    e_hat: Vector6,
+    onset_of: [f64; THRUSTERS],
+    probe: Probe,
+    share_pending: Option<share::Share>,
+    now: f64,
+    resolving_until: f64,
+    n: usize,
+    len: usize,
+    head: usize,
+    r: [[f64; DOF]; MAX_SAMPLES],
+    w: [[f64; DOF]; MAX_SAMPLES],
+    f: [[f64; THRUSTERS]; MAX_SAMPLES],
+    kn: [[f64; DOF]; MAX_SAMPLES],
+    fl: [[f64; THRUSTERS]; MAX_SAMPLES],
+    t: [f64; MAX_SAMPLES],
+    q: [[f64; 4]; MAX_SAMPLES],
+    next_sample: f64,
+    test_after: f64,
+    pending: Option<Candidate>,
+    last: Test,
+    events: VecDeque<Diagnosis>,
+}
+
+fn bits(mask: u8) -> impl Iterator<Item = usize> {
+    (0..THRUSTERS).filter(move |k| mask & (1 << k) != 0)
+}
+
+impl Detector {
+    /// A detector for `frame` on the nominal model `vehicle`.
+    pub fn new(cfg: FdiConfig, frame: &Frame, vehicle: Vehicle) -> Self {
+        let n = cfg.samples().clamp(8, MAX_SAMPLES);
+        let weight = Vector4::from_fn(|c, _| 1.0 / (cfg.sigma[c] * cfg.sigma[c]));
+        let b = frame.effectiveness;
+        // Groups: columns parallel in the weighted metric.
+        let col = |k: usize| Vector4::from_fn(|c, _| b[(c, k)] * weight[c].sqrt());
+        let groups = std::array::from_fn(|k| {
+            (0..THRUSTERS)
+                .filter(|&j| {
+                    let (a, c) = (col(k), col(j));
+                    let d = a.norm() * c.norm();
+                    d > 0.0 && (a.dot(&c) / d).abs() > 0.999
+                })
+                .fold(0u8, |m, j| m | (1 << j))
+        });
+        let mut det = Detector {
+            cfg,
+            b,
+            lag: frame.time_constant,
+            groups,
+            weight,
+            scale: Vector4::zeros(),
+            vehicle,
+            observer: Observer::new(vehicle, Bandwidth::Fixed(cfg.observer_bandwidth)),
+            noise: noise::Noise::new(),
+            alloc: crate::alloc::Allocator::new(frame),
+            last_loss: None,
+            thrust: Vector6::zeros(),
+            lagged: Vector6::zeros(),
+            known: [Filter3::default(); THRUSTERS],
+            filtered: [Filter3::default(); THRUSTERS],
+            e_hat: Vector6::repeat(1.0),
+            onset_of: [f64::NEG_INFINITY; THRUSTERS],
+            probe: Probe::new(&b, &Vector6::zeros(), 0.0, 1.0),
+            share_pending: None,
+            now: f64::NEG_INFINITY,
+            resolving_until: f64::NEG_INFINITY,
+            n,
+            len: 0,
+            head: 0,
+            r: [[0.0; DOF]; MAX_SAMPLES],
+            w: [[0.0; DOF]; MAX_SAMPLES],
+            f: [[0.0; THRUSTERS]; MAX_SAMPLES],
+            kn: [[0.0; DOF]; MAX_SAMPLES],
+            fl: [[0.0; THRUSTERS]; MAX_SAMPLES],
+            t: [0.0; MAX_SAMPLES],
+            q: [[0.0; 4]; MAX_SAMPLES],
+            next_sample: f64::NEG_INFINITY,
+            test_after: f64::NEG_INFINITY,
+            pending: None,
+            last: Test::default(),
+            events: VecDeque::with_capacity(16),
+        };
+        det.q = basis(n, cfg.degree);
+        det.update_probe();
+        det
+    }
+
+    /// Changes the statistic that declares a change.
+    pub fn set_threshold(&mut self, threshold: f64) {
+        self.cfg.threshold = threshold;
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &FdiConfig {
+        &self.cfg
+    }
+
+    /// Thrusters that cannot be told apart from thruster `k` (bit mask).
+    pub fn group(&self, k: usize) -> u8 {
+        self.groups[k]
+    }
+
+    /// The effectiveness believed for each thruster (0..1).
+    pub fn effectiveness(&self) -> &Vector6 {
+        &self.e_hat
+    }
+
+    /// The last test's best explanation.
+    pub fn last_test(&self) -> &Test {
+        &self.last
+    }
+
+    /// Back to all healthy (an operator's reset), the observer and the window kept:
+    /// as if every thruster recovered now (the known faults fade from the residual
+    /// through the observer's filter), so a fault still there shows again as a new
+    /// one.
+    pub fn reset(&mut self) {
+        self.e_hat = Vector6::repeat(1.0);
+        self.pending = None;
+        self.share_pending = None;
+        self.last_loss = None;
+        self.update_probe();
+    }
+
+    /// Starts over after a pause (arming, a gap): the window refills and the warm-up
+    /// passes before the next test; the effectiveness is kept.
+    pub fn restart(&mut self, t: f64) {
+        self.next_sample = t;
+        self.restart_window(t);
+        self.test_after = t + self.cfg.warmup;
+    }
+
+    fn restart_window(&mut self, t: f64) {
+        self.len = 0;
+        self.pending = None;
+        self.share_pending = None;
+        self.test_after = t + self.cfg.settle;
+    }
+
+    /// The next declared change.
+    pub fn poll_event(&mut self) -> Option<Diagnosis> {
+        self.events.pop_front()
+    }
+
+    /// Reports the thrusts commanded after the last step (N); they act until the next
+    /// measurement.
+    pub fn applied(&mut self, thrust: &Vector6) {
+        self.thrust = *thrust;
+    }
+
+    /// Takes in the measurement `y` (m, rad) at vehicle time `t` (s), `dt` (s) after
+    /// the previous one; tests when a sample is due.
+    ///
+    /// The diagnostic observer is told the wrench of healthy thrusters (`B f`, the
+    /// thrusts with their lag): its residual holds every fault, known or not, as
+    /// `(e_k - 1) f_k B_k`; the known part is taken out at test time.
+    pub fn step(&mut self, t: f64, y: &Vector4, dt: f64) {
+        self.now = t;
+        // The thrust the thrusters produced over the last `dt` (commanded after the
+        // previous measurement) follows the command with their lag.
+        for k in 0..THRUSTERS {
+            let tc = self.lag[k];
+            let a = if tc > 0.0 {
+                1.0 - (-dt / tc).exp()
+            } else {
+                1.0
+            };
+            self.lagged[k] += a * (self.thrust[k] - self.lagged[k]);
+        }
+        let psi = self.observer.estimate().pos[3];
+        let body = self.b * self.lagged;
+        let earth = model::body_to_earth(psi, &body);
+        let u = self.vehicle.earth_accel_of_force(psi, &earth);
+        self.observer.update(y, &u, dt);
+        self.noise.push(y, dt, self.cfg.noise_time);
+        let (first, last) = self.onsets();
+        self.noise.update_gain(
+            self.cfg.observer_bandwidth,
+            dt,
+            self.cfg.sample_period,
+            self.n,
+            &self.q,
+            first,
+            last,
+        );
+        if t < self.next_sample {
+            return;
+        }
+        if self.next_sample == f64::NEG_INFINITY || t - self.next_sample > self.cfg.window {
+            // First sample or a gap: start over.
+            self.restart(t);
+        }
+        self.next_sample += self.cfg.sample_period;
+        let est = self.observer.estimate();
+        let earth = self
+            .vehicle
+            .earth_force_of_accel(est.pos[3], &est.disturbance);
+        let body = earth_to_body(y[3], &earth);
+        // The wrench the observer was told (healthy thrusters): a model error, a wrong
+        // mass above all, scales what the observer is told, so this is its regressor,
+        // known faults or not.
+        let told = self.b * self.lagged;
+        let i = self.head;
+        for c in 0..DOF {
+            self.r[i][c] = body[c];
+            self.w[i][c] = told[c];
+        }
+        // What the known faults put in the residual, `B F_w[(e_hat(t) - 1) f]`, each
+        // change of `e_hat` from its estimated onset on (see `declare`).
+        let a = (-self.cfg.observer_bandwidth * self.cfg.sample_period).exp();
+        self.kn[i] = [0.0; DOF];
+        for k in 0..THRUSTERS {
+            let v = self.lagged[k];
+            let s = self.known[k].push((self.e_hat[k] - 1.0) * v, a);
+            self.f[i][k] = v;
+            self.fl[i][k] = self.filtered[k].push(v, a);
+            for c in 0..DOF {
+                self.kn[i][c] += self.b[(c, k)] * s;
+            }
+        }
+        self.t[i] = t;
+        self.head = (i + 1) % MAX_SAMPLES;
+        self.len = (self.len + 1).min(MAX_SAMPLES);
+        if self.len >= self.n && t >= self.test_after + self.cfg.window {
+            self.test(t);
+        }
+    }
+
+    /// The onset candidates, as window samples (0 = oldest).
+    fn onsets(&self) -> (usize, usize) {
+        let h = self.cfg.sample_period;
+        let n = self.n;
+        (
+            n.saturating_sub((self.cfg.max_lag / h).round() as usize + 1),
+            n.saturating_sub((self.cfg.min_lag / h).round() as usize + 1),
+        )
+    }
+
+    /// The measurement noise estimated so far (m, m, m, rad).
+    pub fn noise_sigma(&self) -> Vector4 {
+        self.noise.sigma()
+    }
+
+    /// The residual scale of the last test per channel (N, N, N, N m): the larger of
+    /// the floor (configured, or from the measured noise) and the learned scale.
+    pub fn residual_scale(&self) -> Vector4 {
+        self.weight
+            .map(|w| if w > 0.0 { w.recip().sqrt() } else { 0.0 })
+    }
+
+    /// What the measured noise puts in the residual as the test sees it, per channel
+    /// (N, N, N, N m), at the observer's heading.
+    pub fn noise_scale(&self) -> Vector4 {
+        self.noise
+            .residual_variance(&self.vehicle, self.observer.estimate().pos[3])
+            .map(f64::sqrt)
+    }
+
+    /// Window sample `j` (0 = oldest) of the last `n`.
+    fn at(&self, j: usize) -> usize {
+        (self.head + MAX_SAMPLES - self.n + j) % MAX_SAMPLES
+    }
+}

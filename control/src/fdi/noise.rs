@@ -1,0 +1,265 @@
+//! The measurement noise, estimated online, and the residual scale it implies.
+//!
+//! # The noise of the measurement
+//! At the sensor rates used (1 kHz; 200 Hz at least) the third difference of the
+//! sampled pose, `d3_k = y_k - 3 y_(k-1) + 3 y_(k-2) - y_(k-3)`, is white noise: for
+//! noise of standard deviation `sigma` it has variance `20 sigma^2`, while the motion
+//! adds `jerk h^3` (1e-9 m at 1 m/s^3 and 1 ms). Per channel, `sigma` is taken from an
+//! exponential average of `|d3|` (`E|d3| = sqrt(2/pi) sqrt(20) sigma` for Gaussian
+//! noise), time constant `noise_time`, each sample clipped at four times the average
+//! (a jump of the pose is not noise).
+//!
+//! # What it puts in the residual
+//! The diagnostic observer turns a measurement into its disturbance estimate as
+//! `x3_hat = w^3 s^2 / (s + w)^3 y` (continuous form): white position noise of
+//! variance `sigma^2` at period `h` (density `sigma^2 h`) gives `x3_hat` the variance
+//! `sigma^2 h / (2 pi) int w^6 W^4 / (W^2 + w^2)^3 dW = (3/16) sigma^2 h w^5`, about
+//! `(67 sigma)^2` (m/s^2)^2 at w = 30 rad/s, h = 1 ms, band-limited around `sqrt(2) w`.
+//! Over the test samples (5 ms apart) it is therefore correlated, and correlated in
+//! the band where a fault's time course `F_w[f H(t - t0)]` lives: the fitted change's
+//! product with the residual, `u' r`, has variance `sigma^2 u' R u` (`R` the
+//! residual's autocovariance per unit `sigma^2`), not `sigma^2 R(0) u' u` as white
+//! noise would have. The GLR statistic stays calibrated (its per-channel weight is
+//! `1 / variance of u'r per unit u'u`) when the residual scale is at least
+//! `gain sigma^2`, with
+//!
+//! ```text
+//! gain = max over onsets t0 of  (P u)' R (P u) / (P u)' (P u),   u = F_w[H(t - t0)]
+//! ```
+//!
+//! (`P` removes the polynomial background) computed exactly for the discrete
+//! observer (its impulse response from `y` to `x3_hat`, `eso::gains`), the test's
+//! samples and filter, and scaled per channel by the inertia that makes the residual a
+//! body force. A constant thrust's step is the time course used (thrusts change
+//! little over a window). The scale floor of channel `c` in use is then
+//! `max(sigma_c^2 (configured), gain_c sigma_y^2)`.
+
+// Index loops over samples mirror the equations.
+#![allow(clippy::needless_range_loop)]
+
+use model::{DOF, Vector4, Vehicle, earth_to_body, wrap_angle};
+
+use super::MAX_SAMPLES;
+use super::glr::Filter3;
+use crate::eso::gains;
+
+/// Longest impulse response computed (observer steps).
+const MAX_IMPULSE: usize = 4096;
+
+/// The online estimate of the measurement noise.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Noise {
+    last: [Vector4; 3],
+    seen: usize,
+    mean_abs: Vector4,
+    /// The observer step `gain` was computed for (s); 0 = not yet.
+    dt: f64,
+    /// Variance of the residual's noise as the test sees it, per unit measurement
+    /// variance ((m/s^2)^2 per m^2), see the module header.
+    gain: f64,
+}
+
+/// `E|d3| / sigma` for Gaussian white noise.
+fn abs_per_sigma() -> f64 {
+    (2.0 / std::f64::consts::PI).sqrt() * 20f64.sqrt()
+}
+
+impl Noise {
+    pub(super) fn new() -> Self {
+        Noise {
+            last: [Vector4::zeros(); 3],
+            seen: 0,
+            mean_abs: Vector4::zeros(),
+            dt: 0.0,
+            gain: 0.0,
+        }
+    }
+
+    /// Takes in the measurement `y` (m, rad), `dt` (s) after the previous one, with
+    /// averaging time `time` (s).
+    pub(super) fn push(&mut self, y: &Vector4, dt: f64, time: f64) {
+        if self.seen >= 3 {
+            let [a, b, c] = self.last;
+            let mut d3 = y - a * 3.0 + b * 3.0 - c;
+            // Yaw: from the wrapped first differences.
+            let (d1, d2, d0) = (
+                wrap_angle(y[3] - a[3]),
+                wrap_angle(a[3] - b[3]),
+                wrap_angle(b[3] - c[3]),
+            );
+            d3[3] = d1 - 2.0 * d2 + d0;
+            let k = (dt / time.max(dt)).min(1.0);
+            for i in 0..DOF {
+                let v = d3[i].abs();
+                self.mean_abs[i] = if self.seen == 3 {
+                    v
+                } else {
+                    let v = v.min(4.0 * self.mean_abs[i].max(1e-15));
+                    self.mean_abs[i] + k * (v - self.mean_abs[i])
+                };
+            }
+        }
+        self.last = [*y, self.last[0], self.last[1]];
+        self.seen = (self.seen + 1).min(4);
+    }
+
+    /// The noise standard deviation per channel (m, rad).
+    pub(super) fn sigma(&self) -> Vector4 {
+        self.mean_abs / abs_per_sigma()
+    }
+
+    /// The variance factor `gain` for observer bandwidth `w` (rad/s) and step `dt` (s),
+    /// test samples `period` (s) apart, `n` of them, background basis `q`, onsets
+    /// `first..=last`: recomputed when the step changes by more than 1 %.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn update_gain(
+        &mut self,
+        w: f64,
+        dt: f64,
+        period: f64,
+        n: usize,
+        q: &[[f64; 4]; MAX_SAMPLES],
+        first: usize,
+        last: usize,
+    ) {
+        if dt <= 0.0 || (self.dt > 0.0 && (dt / self.dt - 1.0).abs() <= 0.01) {
+            return;
+        }
+        self.dt = dt;
+        self.gain = gain(w, dt, period, n, q, first, last);
+    }
+
+    /// The residual's noise variance per channel (body frame, N^2 and (N m)^2) at
+    /// heading `psi` (rad) for `vehicle`: `gain sigma_y^2` through the inertia.
+    pub(super) fn residual_variance(&self, vehicle: &Vehicle, psi: f64) -> Vector4 {
+        let s = self.sigma();
+        let mut v = Vector4::zeros();
+        for e in 0..DOF {
+            let mut unit = Vector4::zeros();
+            unit[e] = 1.0;
+            let col = earth_to_body(psi, &vehicle.earth_force_of_accel(psi, &unit));
+            for c in 0..DOF {
+                v[c] += col[c] * col[c] * s[e] * s[e];
+            }
+        }
+        v * self.gain
+    }
+}
+
+/// See [`Noise::update_gain`] and the module header.
+fn gain(
+    w: f64,
+    dt: f64,
+    period: f64,
+    n: usize,
+    q: &[[f64; 4]; MAX_SAMPLES],
+    first: usize,
+    last: usize,
+) -> f64 {
+    // Impulse response of `x3_hat` to a unit measurement, the observer linearized (its
+    // drift model is slow beside `w`): predict with the exact chain of integrators,
+    // correct with the current-estimator gains.
+    let [l1, l2, l3] = gains(w, dt);
+    let len = ((40.0 / (w * dt)).ceil() as usize + n * (period / dt).ceil() as usize)
+        .clamp(8, MAX_IMPULSE);
+    let mut h = [0.0; MAX_IMPULSE];
+    let (mut p, mut v, mut d) = (0.0, 0.0, 0.0);
+    for k in 0..len {
+        let pp = p + v * dt + d * 0.5 * dt * dt;
+        let vp = v + d * dt;
+        let innov = f64::from(u8::from(k == 0)) - pp;
+        p = pp + l1 * innov;
+        v = vp + l2 * innov;
+        d += l3 * innov;
+        h[k] = d;
+    }
+    // Autocovariance at the test's lags.
+    let s = ((period / dt).round() as usize).max(1);
+    let mut r = [0.0; MAX_SAMPLES];
+    for m in 0..n {
+        let lag = m * s;
+        if lag < len {
+            r[m] = (0..len - lag).map(|k| h[k] * h[k + lag]).sum();
+        }
+    }
+    let a = (-w * period).exp();
+    let mut best = r[0];
+    for j0 in first..=last.min(n - 1) {
+        let mut filter = Filter3::default();
+        let mut u = [0.0; MAX_SAMPLES];
+        for j in j0..n {
+            u[j] = filter.push(1.0, a);
+        }
+        let mut p = [0.0; 4];
+        for j in 0..n {
+            for m in 0..4 {
+                p[m] += q[j][m] * u[j];
+            }
+        }
+        for j in 0..n {
+            u[j] -= (0..4).map(|m| q[j][m] * p[m]).sum::<f64>();
+        }
+        let uu: f64 = (0..n).map(|j| u[j] * u[j]).sum();
+        if uu <= 1e-12 {
+            continue;
+        }
+        let mut uru = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                uru += u[i] * r[i.abs_diff(j)] * u[j];
+            }
+        }
+        best = best.max(uru / uu);
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn the_third_difference_gives_the_noise() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut noise = Noise::new();
+        let sigma = Vector4::new(1e-3, 1e-3, 1e-4, 2e-3);
+        for k in 0..20_000 {
+            let t = k as f64 * 1e-3;
+            let mut y = Vector4::new(0.3 * t, (0.5 * t).sin(), 2.0, 3.1 + 0.2 * t);
+            for i in 0..4 {
+                // Box-Muller.
+                let (u1, u2): (f64, f64) =
+                    (rng.random_range(1e-12..1.0), rng.random_range(0.0..1.0));
+                let e = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+                y[i] = wrap_angle_if(i, y[i] + sigma[i] * e);
+            }
+            noise.push(&y, 1e-3, 1.0);
+        }
+        let s = noise.sigma();
+        for i in 0..4 {
+            assert!(
+                (s[i] / sigma[i] - 1.0).abs() < 0.1,
+                "{i}: {} for {}",
+                s[i],
+                sigma[i]
+            );
+        }
+    }
+
+    fn wrap_angle_if(i: usize, v: f64) -> f64 {
+        if i == 3 { wrap_angle(v) } else { v }
+    }
+
+    #[test]
+    fn the_gain_is_at_least_the_white_noise_variance() {
+        // (3/16) h w^5 per sample; the test's correlated view is larger.
+        let (w, dt) = (30.0, 1e-3);
+        let q = super::super::glr::basis(60, 3);
+        let white = gain(w, dt, 5e-3, 60, &q, 0, 0);
+        let g = gain(w, dt, 5e-3, 60, &q, 19, 49);
+        let continuous = 3.0 / 16.0 * dt * w.powi(5);
+        println!("gain {g}, first-onset {white}, continuous per-sample {continuous}");
+        assert!(g > 0.3 * continuous, "{g} against {continuous}");
+    }
+}

@@ -1,0 +1,97 @@
+//! The configuration the reproduction runs on: copies of `config/` embedded at build
+//! time (so `paper` runs from any directory and its results cannot drift with local
+//! edits), or a configuration directory given on the command line.
+
+use std::path::{Path, PathBuf};
+
+use plant_sim::Scenario;
+
+use crate::Error;
+use control::{ControllerSpec, ControllersFile};
+
+macro_rules! embed {
+    ($($rel:literal),* $(,)?) => {
+        &[$(($rel, include_str!(concat!("../../../config/", $rel)))),*]
+    };
+}
+
+/// Every file the reproduction reads, relative to `config/`.
+const EMBEDDED: &[(&str, &str)] = embed!(
+    "vehicle.toml",
+    "frames/paper.toml",
+    "controllers.toml",
+    "scenarios/paper_observers_s50.toml",
+    "scenarios/paper_observers_s300.toml",
+    "scenarios/paper_s1.toml",
+    "scenarios/paper_s2.toml",
+    "scenarios/paper_s3.toml",
+);
+
+/// Where configuration comes from.
+#[derive(Debug, Clone)]
+pub struct Inputs {
+    /// `None`: the embedded copy.
+    dir: Option<PathBuf>,
+    controllers: Vec<ControllerSpec>,
+}
+
+/// Virtual root of the embedded files, used in error messages.
+const ROOT: &str = "config";
+
+impl Inputs {
+    /// The configuration embedded in the binary.
+    pub fn embedded() -> Result<Inputs, Error> {
+        Self::new(None, None)
+    }
+
+    /// Files from `dir` (laid out like `config/`); `controllers` overrides
+    /// `dir/controllers.toml`.
+    pub fn new(dir: Option<PathBuf>, controllers: Option<PathBuf>) -> Result<Inputs, Error> {
+        let mut inputs = Inputs {
+            dir,
+            controllers: Vec::new(),
+        };
+        let path = controllers.unwrap_or_else(|| inputs.root().join("controllers.toml"));
+        let text = inputs.read(&path).map_err(|error| model::Error::Io {
+            path: path.clone(),
+            error,
+        })?;
+        let file: ControllersFile = model::config::parse_toml(&text, &path)?;
+        inputs.controllers = file.validate().map_err(|e| e.in_file(&path))?;
+        Ok(inputs)
+    }
+
+    fn root(&self) -> PathBuf {
+        self.dir.clone().unwrap_or_else(|| PathBuf::from(ROOT))
+    }
+
+    fn read(&self, path: &Path) -> std::io::Result<String> {
+        if self.dir.is_some() {
+            return std::fs::read_to_string(path);
+        }
+        let rel = path.strip_prefix(ROOT).unwrap_or(path);
+        EMBEDDED
+            .iter()
+            .find(|(name, _)| Path::new(name) == rel)
+            .map(|(_, text)| text.to_string())
+            .or_else(|| std::fs::read_to_string(path).ok())
+            .ok_or_else(|| {
+                std::io::Error::new(std::io::ErrorKind::NotFound, "not an embedded file")
+            })
+    }
+
+    /// Loads `scenarios/NAME.toml`.
+    pub fn scenario(&self, name: &str) -> Result<Scenario, Error> {
+        let path = self.root().join("scenarios").join(format!("{name}.toml"));
+        Ok(Scenario::load_with(&path, &|p: &Path| self.read(p))?)
+    }
+
+    /// The controller scheme called `name`.
+    pub fn controller(&self, name: &str) -> Result<ControllerSpec, Error> {
+        self.controllers
+            .iter()
+            .find(|c| c.name == name)
+            .cloned()
+            .ok_or_else(|| Error::MissingController(name.to_string()))
+    }
+}
