@@ -6,9 +6,12 @@
 #
 # Release mode because the end-to-end tests run closed-loop simulations (the paper
 # reproduction runs 21 of them); the debug build is ~20x slower. The Python tests need
-# the packages of tests/acceptance/requirements.txt (.ci/run installs them).
+# the packages of tests/acceptance/requirements.txt, pinned; this script installs them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+
+echo "== Python packages of the acceptance tests (pinned)"
+python3 -m pip install --quiet --disable-pip-version-check -r tests/acceptance/requirements.txt
 
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
