@@ -183,6 +183,10 @@ pub struct UdpWrite {
 /// Both halves of a UDP link on `sock`; `peer` is fixed (udpout) or learned from the
 /// last sender (udpin, `peer = None`).
 pub fn udp(sock: UdpSocket, peer: Option<SocketAddr>) -> io::Result<(UdpRead, UdpWrite)> {
+    if peer.is_some() {
+        // `udpbcast:` sends to a broadcast address.
+        sock.set_broadcast(true)?;
+    }
     let shared = Rc::new(Cell::new(peer));
     Ok((
         UdpRead {

@@ -105,8 +105,8 @@ pub struct Autopilot {
     pub(super) setpoint_at: Option<f64>,
     pub(super) last_command: Option<super::gcs::CachedAck>,
     pub(super) telemetry: Scheduler,
-    /// Loop timing (recorded by the I/O layer, exported as telemetry).
-    pub stats: LoopStats,
+    /// Loop timing (measured by the I/O layer, exported as telemetry).
+    pub(super) stats: LoopStats,
     pub(super) outbox: VecDeque<(Dest, Out)>,
     pub(super) text_id: u16,
     /// Rate limit of low-severity STATUSTEXTs.
@@ -191,9 +191,22 @@ impl Autopilot {
         }
     }
 
-    /// Control rate when not in lockstep (Hz).
-    pub fn settings_control_rate(&self) -> f64 {
-        self.settings.control_rate_hz
+    /// The I/O layer's timing of one control step: `latency` from the measurement in
+    /// to the controls out, `period` since the previous step when not in lockstep.
+    pub fn handle_step_timing(&mut self, latency: Duration, period: Option<Duration>) {
+        self.stats.latency.record(latency.as_secs_f64() * 1e6);
+        self.stats.steps += 1;
+        if let Some(p) = period {
+            let nominal = 1.0 / self.settings.control_rate_hz;
+            self.stats
+                .jitter
+                .record((p.as_secs_f64() - nominal).abs() * 1e6);
+        }
+    }
+
+    /// The control loop's timing so far.
+    pub fn loop_report(&self) -> super::stats::LoopReport {
+        self.stats.report()
     }
 
     /// Current mode.

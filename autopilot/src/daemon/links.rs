@@ -1,9 +1,11 @@
 //! Ground-station links on tokio: each link (or TCP client) is a task that decodes
 //! frames into [`Inbound`] events for the core task and writes the frames the core
 //! encodes for it. Addresses are rust-mavlink strings (`link::Address`):
-//! `udpin:`, `udpout:`, `tcpin:` (any number of clients), `tcpout:` and `serial:DEV:BAUD`
-//! (8N1, reopened when the device comes back).
+//! `udpin:`, `udpout:`/`udpbcast:`, `tcpin:` (any number of clients), `tcpout:` and
+//! `serial:DEV:BAUD` (8N1). A link that can drop (`tcpout:`, `serial:`, and the plant
+//! link) is kept open by [`reconnecting`].
 
+use std::future::Future;
 use std::net::SocketAddr;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -22,6 +24,9 @@ use super::core::LinkId;
 
 /// Frames queued for one link; beyond this, frames for a slow link are dropped.
 pub const QUEUE: usize = 4096;
+
+/// How often a ground-station link that dropped is tried again.
+const RETRY: Duration = Duration::from_secs(1);
 
 /// What a link task tells the core task.
 #[derive(Debug)]
@@ -83,6 +88,32 @@ pub fn datagram_frames(buf: &[u8], link: LinkId, out: &mut Vec<Inbound>) {
     }
 }
 
+/// Keeps a link open until the process ends: `open` until it succeeds (every `retry`),
+/// then `serve` until the link drops, then `retry` later again.
+pub async fn reconnecting<T, O, OF, S, SF>(name: &str, retry: Duration, mut open: O, mut serve: S)
+where
+    O: FnMut() -> OF,
+    OF: Future<Output = std::io::Result<T>>,
+    S: FnMut(T) -> SF,
+    SF: Future<Output = ()>,
+{
+    let mut reported = false;
+    loop {
+        match open().await {
+            Ok(t) => {
+                reported = false;
+                serve(t).await;
+            }
+            Err(e) if !reported => {
+                warn!("{name}: {e} (retrying every {} s)", retry.as_secs_f64());
+                reported = true;
+            }
+            Err(_) => {}
+        }
+        tokio::time::sleep(retry).await;
+    }
+}
+
 /// Opens a ground-station link; `bound` receives the local address of a listening link
 /// (for `listening on ...`). Runs until the process ends.
 pub async fn gcs(
@@ -107,6 +138,8 @@ pub async fn gcs(
             .parse()
             .expect("literal");
             let sock = UdpSocket::bind(any).await?;
+            // `udpbcast:` sends to a broadcast address.
+            sock.set_broadcast(true)?;
             udp(sock, Some(peer), ids.next(), core).await
         }
         Address::TcpIn(a) => {
@@ -123,31 +156,41 @@ pub async fn gcs(
                 });
             }
         }
-        Address::TcpOut(a) => loop {
-            match TcpStream::connect(resolve(&a)?).await {
-                Ok(stream) => {
+        Address::TcpOut(a) => {
+            let name = format!("tcpout {a}");
+            reconnecting(
+                &name,
+                RETRY,
+                || async { TcpStream::connect(resolve(&a)?).await },
+                |stream| {
                     let _ = stream.set_nodelay(true);
                     let (r, w) = stream.into_split();
-                    serve_stream(r, w, ids.next(), core.clone(), format!("tcpout {a}")).await;
-                }
-                Err(_) => tokio::time::sleep(Duration::from_secs(1)).await,
-            }
-        },
-        Address::Serial(dev, baud) => loop {
-            // A radio or cable that comes and goes: reopen until the process ends.
-            match tokio_serial::SerialPortBuilderExt::open_native_async(tokio_serial::new(
-                &dev, baud,
-            )) {
-                Ok(port) => {
+                    serve_stream(r, w, ids.next(), core.clone(), name.clone())
+                },
+            )
+            .await;
+            Ok(())
+        }
+        Address::Serial(dev, baud) => {
+            // A radio or cable that comes and goes.
+            let name = format!("serial {dev}");
+            reconnecting(
+                &name,
+                RETRY,
+                || async {
+                    tokio_serial::SerialPortBuilderExt::open_native_async(tokio_serial::new(
+                        &dev, baud,
+                    ))
+                    .map_err(std::io::Error::from)
+                },
+                |port| {
                     let (r, w) = tokio::io::split(port);
-                    serve_stream(r, w, ids.next(), core.clone(), format!("serial {dev}")).await;
-                }
-                Err(e) => {
-                    warn!("serial {dev}: {e}");
-                    tokio::time::sleep(Duration::from_secs(1)).await;
-                }
-            }
-        },
+                    serve_stream(r, w, ids.next(), core.clone(), name.clone())
+                },
+            )
+            .await;
+            Ok(())
+        }
     }
 }
 

@@ -7,7 +7,8 @@
 //!   from the daemon's own types;
 //! * [`telemetry`], [`params`], [`limits`], [`modes`], [`stats`]: the
 //!   parts;
-//! * [`run`], [`links`], [`persist`]: the I/O edge (tokio, sockets, files).
+//! * [`run`], [`links`], [`plant`], [`persist`], [`stats`]: the I/O edge (tokio,
+//!   sockets, files, the loop's timing).
 
 pub mod bridge;
 pub mod commands;
@@ -24,6 +25,7 @@ pub mod modes;
 pub mod outbound;
 pub mod params;
 pub mod persist;
+pub mod plant;
 pub mod run;
 pub mod setpoints;
 pub mod stats;

@@ -1,19 +1,15 @@
 //! The daemon's I/O edge: the core task owns the [`Autopilot`] and the plant link (so
 //! a measurement is answered without a hop between tasks), receives ground-station
-//! events from the link tasks, and routes what the core sends.
+//! events from the link tasks, and routes what the core sends. [`run`] is one loop
+//! over the events, each handled by a small named handler of the task's state.
 
 use std::collections::HashMap;
 use std::future::Future;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use link::{Address, resolve};
-use mavlink::AsyncMavlinkReader;
+use link::Address;
 use mavlink::dialects::common::{self as mav, MavMessage};
-use mavlink::error::MessageReadError;
-use tokio::io::AsyncWriteExt;
-use tokio::net::tcp::{OwnedReadHalf, OwnedWriteHalf};
-use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::mpsc;
 use tracing::{info, warn};
 
@@ -22,6 +18,7 @@ use super::config::DaemonConfig;
 use super::core::{Autopilot, Dest, LinkId};
 use super::links::{self, Ids, Inbound};
 use super::persist;
+use super::plant::{PlantEvent, PlantLink};
 use super::stats::LoopReport;
 
 /// How the daemon runs (command-line overrides of the configuration).
@@ -39,11 +36,6 @@ pub struct Options {
     pub mission: Option<PathBuf>,
 }
 
-struct Plant {
-    reader: AsyncMavlinkReader<OwnedReadHalf>,
-    writer: OwnedWriteHalf,
-}
-
 struct Encoder {
     system_id: u8,
     component_id: u8,
@@ -51,11 +43,197 @@ struct Encoder {
 }
 
 impl Encoder {
+    /// One frame for `link` (`None`: the plant), with that link's sequence number.
     fn frame(&mut self, link: Option<LinkId>, msg: &MavMessage) -> Vec<u8> {
         let seq = self.seq.entry(link).or_insert(0);
         let f = link::frame(self.system_id, self.component_id, *seq, msg);
         *seq = seq.wrapping_add(1);
         f
+    }
+}
+
+/// The core task's state: the core, the links, the files, the loop's timing.
+struct Daemon {
+    start: Instant,
+    ap: Autopilot,
+    enc: Encoder,
+    plant: PlantLink,
+    gcs: HashMap<LinkId, mpsc::Sender<Vec<u8>>>,
+    params_writer: persist::ParamWriter,
+    state_dir: PathBuf,
+    lockstep: bool,
+    last_step: Option<Instant>,
+    /// Frames dropped for a slow ground-station link.
+    dropped: u64,
+}
+
+/// Runs the daemon until `shutdown` completes. `ready` receives each `listening on ...`
+/// line as sockets are bound.
+pub async fn run(
+    cfg: DaemonConfig,
+    opts: Options,
+    shutdown: impl Future<Output = ()>,
+    ready: mpsc::UnboundedSender<String>,
+) -> anyhow::Result<LoopReport> {
+    let mut ap = Autopilot::new(&cfg, Duration::ZERO);
+    restore_params(&mut ap, &opts);
+    restore_mission(&mut ap, &opts)?;
+    let plant = PlantLink::open(opts.plant.parse().map_err(anyhow::Error::msg)?)?;
+    let (gcs_tx, mut gcs_rx) = mpsc::channel::<Inbound>(links::QUEUE);
+    let ids = Ids::default();
+    for g in &opts.gcs {
+        let addr: Address = g.parse().map_err(anyhow::Error::msg)?;
+        let (ids, gcs_tx, ready) = (ids.clone(), gcs_tx.clone(), ready.clone());
+        let name = g.clone();
+        tokio::spawn(async move {
+            if let Err(e) = links::gcs(addr, ids, gcs_tx, ready).await {
+                warn!("GCS link {name}: {e}");
+            }
+        });
+    }
+    let mut d = Daemon {
+        start: Instant::now(),
+        ap,
+        enc: Encoder {
+            system_id: cfg.file.mavlink.system_id,
+            component_id: cfg.file.mavlink.component_id,
+            seq: HashMap::new(),
+        },
+        plant,
+        gcs: HashMap::new(),
+        params_writer: persist::ParamWriter::new(opts.state_dir.clone()),
+        state_dir: opts.state_dir.clone(),
+        lockstep: cfg.file.links.lockstep,
+        last_step: None,
+        dropped: 0,
+    };
+    let mut plant_heartbeat = tokio::time::interval(Duration::from_secs(1));
+    tokio::pin!(shutdown);
+    info!(plant = %opts.plant, gcs = ?opts.gcs, "autopilot running");
+    loop {
+        let wake = d.wake();
+        tokio::select! {
+            biased;
+            _ = &mut shutdown => break,
+            ev = d.plant.next() => d.on_plant(ev).await,
+            ev = gcs_rx.recv() => match ev {
+                Some(ev) => d.on_gcs(ev),
+                None => break,
+            },
+            _ = plant_heartbeat.tick() => d.on_heartbeat_tick().await,
+            _ = tokio::time::sleep_until(wake) => {}
+        }
+        d.after_event();
+    }
+    d.finish(&opts)
+}
+
+impl Daemon {
+    /// When the core next needs [`Autopilot::handle_timeout`] (at the latest in 1 s).
+    fn wake(&self) -> tokio::time::Instant {
+        let now = self.start.elapsed();
+        let deadline = self
+            .ap
+            .poll_timeout()
+            .map_or(now + Duration::from_secs(1), |d| d.max(now));
+        tokio::time::Instant::from_std(self.start + deadline)
+    }
+
+    /// What the plant link brings: a measurement is answered at once.
+    async fn on_plant(&mut self, ev: PlantEvent) {
+        let o = match ev {
+            PlantEvent::Message(MavMessage::ODOMETRY(o)) => o,
+            PlantEvent::Connected(stream) => {
+                let hello = self.enc.frame(None, &heartbeat());
+                return self.plant.connected(stream, &hello).await;
+            }
+            PlantEvent::Message(_) | PlantEvent::Closed => return,
+        };
+        let received = Instant::now();
+        let act = match bridge::measurement(&o) {
+            Ok(m) => self.ap.handle_measurement(&m, self.start.elapsed()),
+            Err(e) => self.ap.handle_bad_measurement(e, o.time_usec),
+        };
+        let Some(act) = act else { return };
+        let frame = self.enc.frame(None, &bridge::actuator_controls(&act));
+        self.plant.write(&frame).await;
+        self.record_step(received);
+    }
+
+    /// The loop's latency (measurement in, controls out) and, when not in lockstep,
+    /// its period, for the core's telemetry.
+    fn record_step(&mut self, received: Instant) {
+        let period = if self.lockstep {
+            None
+        } else {
+            self.last_step.replace(received).map(|prev| received - prev)
+        };
+        self.ap.handle_step_timing(received.elapsed(), period);
+    }
+
+    /// An event of a ground-station link.
+    fn on_gcs(&mut self, ev: Inbound) {
+        match ev {
+            Inbound::Opened { link, tx, name } => {
+                info!("GCS link {name} up (id {link})");
+                self.gcs.insert(link, tx);
+            }
+            Inbound::Closed { link } => {
+                self.gcs.remove(&link);
+            }
+            Inbound::Frame { link, header, msg } => {
+                let source = (header.system_id as u8, header.component_id);
+                let (sys, comp) = (self.enc.system_id, self.enc.component_id);
+                if let Some(input) = bridge::inbound(&msg, sys, comp) {
+                    self.ap
+                        .handle_gcs(link, source, input, self.start.elapsed());
+                }
+            }
+            Inbound::Undecodable { .. } => {}
+        }
+    }
+
+    /// The plant gets a HEARTBEAT every second, as PX4 sends its simulator.
+    async fn on_heartbeat_tick(&mut self) {
+        let hb = self.enc.frame(None, &heartbeat());
+        self.plant.write(&hb).await;
+    }
+
+    /// After every event: timers, files, then what the core sends.
+    fn after_event(&mut self) {
+        let now = self.start.elapsed();
+        if self.ap.poll_timeout().is_some_and(|d| d <= now) {
+            self.ap.handle_timeout(now);
+        }
+        // A new mission is on disk before its MISSION_ACK goes out (missions change
+        // rarely; the write takes milliseconds).
+        if let Some(stored) = self.ap.poll_persist_mission() {
+            if let Err(e) = persist::save_mission(&self.state_dir, &stored) {
+                self.ap.say(
+                    bridge::Severity::Error,
+                    format!("Mission not saved ({e}): kept in memory only"),
+                );
+            }
+        }
+        while let Some((dest, out)) = self.ap.poll_transmit() {
+            route(&mut self.enc, &self.gcs, dest, &out, &mut self.dropped);
+        }
+        if let Some(values) = self.ap.poll_persist() {
+            self.params_writer.save(values);
+        }
+    }
+
+    /// Waits for the parameter writer, reports the loop's timing (and writes it to
+    /// `--stats`).
+    fn finish(self, opts: &Options) -> anyhow::Result<LoopReport> {
+        drop(self.params_writer);
+        let report = self.ap.loop_report();
+        info!(?report, dropped = self.dropped, "autopilot stopping");
+        if let Some(p) = &opts.stats {
+            let json = serde_json::to_string_pretty(&report)? + "\n";
+            persist::write_atomic(p, json.as_bytes())?;
+        }
+        Ok(report)
     }
 }
 
@@ -68,29 +246,8 @@ fn heartbeat() -> MavMessage {
     })
 }
 
-async fn connect_plant(addr: &Address) -> std::io::Result<TcpStream> {
-    match addr {
-        Address::TcpOut(a) => TcpStream::connect(resolve(a)?).await,
-        Address::TcpIn(a) => {
-            let l = TcpListener::bind(resolve(a)?).await?;
-            Ok(l.accept().await?.0)
-        }
-        _ => Err(std::io::Error::other(
-            "the plant link must be tcpout: or tcpin:",
-        )),
-    }
-}
-
-/// Runs the daemon until `shutdown` completes. `ready` receives each `listening on ...`
-/// line as sockets are bound.
-pub async fn run(
-    cfg: DaemonConfig,
-    opts: Options,
-    shutdown: impl Future<Output = ()>,
-    ready: mpsc::UnboundedSender<String>,
-) -> anyhow::Result<LoopReport> {
-    let start = Instant::now();
-    let mut ap = Autopilot::new(&cfg, Duration::ZERO);
+/// The persisted parameters (a file that cannot be read is reported and ignored).
+fn restore_params(ap: &mut Autopilot, opts: &Options) {
     match persist::load_params(&opts.state_dir) {
         Ok(values) => {
             let refused = ap.load_params(&values);
@@ -109,175 +266,6 @@ pub async fn run(
         }
         Err(e) => warn!("persisted parameters not loaded: {e}"),
     }
-    restore_mission(&mut ap, &opts)?;
-    let params_writer = persist::ParamWriter::new(opts.state_dir.clone());
-    let plant_addr: Address = opts.plant.parse().map_err(anyhow::Error::msg)?;
-    let (core_tx, mut core_rx) = mpsc::channel::<Inbound>(links::QUEUE);
-    let ids = Ids::default();
-    for g in &opts.gcs {
-        let addr: Address = g.parse().map_err(anyhow::Error::msg)?;
-        let (ids, core_tx, ready) = (ids.clone(), core_tx.clone(), ready.clone());
-        let name = g.clone();
-        tokio::spawn(async move {
-            if let Err(e) = links::gcs(addr, ids, core_tx, ready).await {
-                warn!("GCS link {name}: {e}");
-            }
-        });
-    }
-    let mut enc = Encoder {
-        system_id: cfg.file.mavlink.system_id,
-        component_id: cfg.file.mavlink.component_id,
-        seq: HashMap::new(),
-    };
-    let mut gcs_links: HashMap<LinkId, mpsc::Sender<Vec<u8>>> = HashMap::new();
-    let mut plant: Option<Plant> = None;
-    // Connection attempts run in their own task: a connect cancelled half-way by another
-    // event would open and drop a TCP connection.
-    let (conn_tx, mut conn_rx) = mpsc::channel::<TcpStream>(1);
-    let connector = |delay: Duration| {
-        let (addr, tx) = (plant_addr.clone(), conn_tx.clone());
-        tokio::spawn(async move {
-            tokio::time::sleep(delay).await;
-            loop {
-                match connect_plant(&addr).await {
-                    Ok(s) => {
-                        let _ = tx.send(s).await;
-                        return;
-                    }
-                    Err(_) => tokio::time::sleep(Duration::from_millis(200)).await,
-                }
-            }
-        })
-    };
-    connector(Duration::ZERO);
-    let mut plant_heartbeat = tokio::time::interval(Duration::from_secs(1));
-    let mut last_step: Option<Instant> = None;
-    let lockstep = cfg.file.links.lockstep;
-    let mut dropped: u64 = 0;
-    tokio::pin!(shutdown);
-    info!(plant = %opts.plant, gcs = ?opts.gcs, "autopilot running");
-
-    loop {
-        let now = start.elapsed();
-        let deadline = ap
-            .poll_timeout()
-            .map_or(now + Duration::from_secs(1), |d| d.max(now));
-        let wake = tokio::time::Instant::from_std(start + deadline);
-        tokio::select! {
-            biased;
-            _ = &mut shutdown => break,
-            r = async {
-                match plant.as_mut() {
-                    Some(p) => p.reader.read_any_message::<MavMessage>().await,
-                    None => std::future::pending().await,
-                }
-            } => {
-                match r {
-                    Ok((_, MavMessage::ODOMETRY(o))) => {
-                        let received = Instant::now();
-                        let act = match bridge::measurement(&o) {
-                            Ok(m) => ap.handle_measurement(&m, start.elapsed()),
-                            Err(e) => ap.handle_bad_measurement(e, o.time_usec),
-                        };
-                        if let Some(act) = act {
-                            let frame = enc.frame(None, &bridge::actuator_controls(&act));
-                            let p = plant.as_mut().expect("reading from it");
-                            if p.writer.write_all(&frame).await.is_err() {
-                                plant = None;
-                                connector(Duration::from_millis(200));
-                            }
-                            let done = Instant::now();
-                            ap.stats.latency.record((done - received).as_secs_f64() * 1e6);
-                            ap.stats.steps += 1;
-                            if !lockstep {
-                                if let Some(prev) = last_step {
-                                    let nominal = 1.0 / ap.settings_control_rate();
-                                    let period = (received - prev).as_secs_f64();
-                                    ap.stats.jitter.record((period - nominal).abs() * 1e6);
-                                }
-                                last_step = Some(received);
-                            }
-                        }
-                    }
-                    Ok(_) => {}
-                    Err(MessageReadError::Parse(_)) => {}
-                    Err(MessageReadError::Io(e)) => {
-                        warn!("plant link closed: {e}");
-                        plant = None;
-                        connector(Duration::from_millis(200));
-                    }
-                }
-            }
-            ev = core_rx.recv() => {
-                match ev {
-                    Some(Inbound::Opened { link, tx, name }) => {
-                        info!("GCS link {name} up (id {link})");
-                        gcs_links.insert(link, tx);
-                    }
-                    Some(Inbound::Closed { link }) => {
-                        gcs_links.remove(&link);
-                    }
-                    Some(Inbound::Frame { link, header, msg }) => {
-                        let source = (header.system_id as u8, header.component_id);
-                        if let Some(input) = bridge::inbound(&msg, enc.system_id, enc.component_id) {
-                            ap.handle_gcs(link, source, input, start.elapsed());
-                        }
-                    }
-                    Some(Inbound::Undecodable { .. }) => {}
-                    None => break,
-                }
-            }
-            Some(stream) = conn_rx.recv() => {
-                let _ = stream.set_nodelay(true);
-                let (r, mut w) = stream.into_split();
-                let hb = enc.frame(None, &heartbeat());
-                if w.write_all(&hb).await.is_ok() {
-                    info!("plant link up");
-                    plant = Some(Plant { reader: AsyncMavlinkReader::new(r), writer: w });
-                } else {
-                    connector(Duration::from_millis(200));
-                }
-            }
-            _ = plant_heartbeat.tick() => {
-                if let Some(p) = plant.as_mut() {
-                    let hb = enc.frame(None, &heartbeat());
-                    if p.writer.write_all(&hb).await.is_err() {
-                        plant = None;
-                        connector(Duration::from_millis(200));
-                    }
-                }
-            }
-            _ = tokio::time::sleep_until(wake) => {}
-        }
-        let now = start.elapsed();
-        if ap.poll_timeout().is_some_and(|d| d <= now) {
-            ap.handle_timeout(now);
-        }
-        // A new mission is on disk before its MISSION_ACK goes out (missions change
-        // rarely; the write takes milliseconds).
-        if let Some(stored) = ap.poll_persist_mission() {
-            if let Err(e) = persist::save_mission(&opts.state_dir, &stored) {
-                ap.say(
-                    bridge::Severity::Error,
-                    format!("Mission not saved ({e}): kept in memory only"),
-                );
-            }
-        }
-        while let Some((dest, out)) = ap.poll_transmit() {
-            route(&mut enc, &gcs_links, dest, &out, &mut dropped);
-        }
-        if let Some(values) = ap.poll_persist() {
-            params_writer.save(values);
-        }
-    }
-    drop(params_writer);
-    let report = ap.stats.report();
-    info!(?report, dropped, "autopilot stopping");
-    if let Some(p) = &opts.stats {
-        let json = serde_json::to_string_pretty(&report)? + "\n";
-        persist::write_atomic(p, json.as_bytes())?;
-    }
-    Ok(report)
 }
 
 /// The persisted mission, then the `--mission` file over it.
