@@ -1,11 +1,12 @@
 //! Command and setpoint validation in the core: a refused input is denied (COMMAND_ACK
 //! DENIED where the message has an ACK) with a STATUSTEXT reason, and changes nothing.
-//! Commands go through `bridge::inbound` as a ground station's MAVLink would, so the
+//! Commands go through `wire::inbound::decode` as a ground station's MAVLink would, so the
 //! decoding of every parameter is under test too.
 #![allow(deprecated)] // SET_GPS_GLOBAL_ORIGIN: what ground stations still send
 
 use autopilot::daemon::AutopilotConfig;
-use autopilot::daemon::bridge::{AckResult, GcsInput, Out, Setpoint, SetpointUse};
+use autopilot::daemon::commands::AckResult;
+use autopilot::daemon::io::{GcsInput, Out, Setpoint, SetpointUse};
 use autopilot::daemon::modes::FlightMode;
 use mavlink::dialects::common::{self as mav, MavCmd, MavMessage};
 

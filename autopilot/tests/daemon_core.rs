@@ -6,9 +6,8 @@ use std::path::Path;
 use std::time::Duration;
 
 use autopilot::daemon::AutopilotConfig;
-use autopilot::daemon::bridge::{
-    AckResult, Command, GcsInput, Out, Setpoint, SetpointUse, Sticks, SystemState,
-};
+use autopilot::daemon::commands::{AckResult, Command};
+use autopilot::daemon::io::{GcsInput, Out, Setpoint, SetpointUse, Sticks, SystemState};
 use autopilot::daemon::modes::FlightMode;
 use mavlink::dialects::common::MavCmd;
 use model::wrap_angle;

@@ -2,7 +2,8 @@
 //! station-keeping dive in a current loses 75 % of thruster 3 at 15 s; the daemon names
 //! it, reallocates and keeps the vehicle on station.
 
-use autopilot::daemon::bridge::{AckResult, GcsInput, SetpointUse, SystemState};
+use autopilot::daemon::commands::AckResult;
+use autopilot::daemon::io::{GcsInput, SetpointUse, SystemState};
 use autopilot::daemon::modes::FlightMode;
 
 mod common;

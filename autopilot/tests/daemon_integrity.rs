@@ -3,7 +3,8 @@
 //! 0.1 m; a jump that persists holds where the vehicle is; a non-finite frame is held.
 //! (The same glitches against plant-sim over MAVLink: tests/acceptance/test_safety_measurements.py.)
 
-use autopilot::daemon::bridge::{AckResult, SetpointUse, SystemState};
+use autopilot::daemon::commands::AckResult;
+use autopilot::daemon::io::{SetpointUse, SystemState};
 use autopilot::daemon::modes::FlightMode;
 
 mod common;
@@ -44,7 +45,7 @@ fn position(r: &Rig) -> nalgebra::Vector3<f64> {
 /// the vehicle was (m).
 fn excursion(
     r: &mut Rig,
-    mut glitch: impl FnMut(u64, &mut autopilot::daemon::bridge::Measurement),
+    mut glitch: impl FnMut(u64, &mut autopilot::daemon::io::Measurement),
 ) -> f64 {
     let p0 = position(r);
     let mut worst: f64 = 0.0;
@@ -217,7 +218,7 @@ fn garbage_that_never_settles_loses_navigation_safely() {
 
 #[test]
 fn the_gate_parameters_are_range_checked_and_apply_live() {
-    use autopilot::daemon::bridge::{GcsInput, Out};
+    use autopilot::daemon::io::{GcsInput, Out};
     let mut r = holding();
     let set = |r: &mut Rig, id: &str, value: f32| {
         r.outs.clear();

@@ -2,7 +2,8 @@
 //! download through the protocol's messages, AUTO along the shipped survey, resume,
 //! replacement, set-current, persistence (the socket tests are in `tests/acceptance`).
 
-use autopilot::daemon::bridge::{AckResult, Command, GcsInput, Out};
+use autopilot::daemon::commands::{AckResult, Command};
+use autopilot::daemon::io::{GcsInput, Out};
 use autopilot::daemon::modes::FlightMode;
 use mavlink::dialects::common::MavCmd;
 use mission::Origin;
@@ -273,7 +274,7 @@ fn set_current_and_mission_start_choose_the_item() {
     let set = |r: &mut Rig, seq: f32| {
         let cmd = MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT;
         r.command(
-            autopilot::daemon::bridge::command(cmd, &[seq, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            autopilot::daemon::wire::inbound::command(cmd, &[seq, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
             cmd,
             0,
         )

@@ -3,7 +3,8 @@
 
 use std::time::Duration;
 
-use autopilot::daemon::bridge::{AckResult, GcsInput, Out};
+use autopilot::daemon::commands::AckResult;
+use autopilot::daemon::io::{GcsInput, Out};
 use mavlink::dialects::common::MavCmd;
 
 mod common;

@@ -1,5 +1,5 @@
 //! Ground-station fuzz: random input through the wire layer (MAVLink 2 frames parsed as
-//! the daemon's links parse them, `bridge::inbound`) into the core (`handle_gcs`),
+//! the daemon's links parse them, `wire::inbound::decode`) into the core (`handle_gcs`),
 //! interleaved with steady plant measurements and waits, from an armed vehicle in each
 //! mode (and disarmed, and before any measurement). Inputs: random messages of the
 //! common dialect (rust-mavlink's `arbitrary` feature), plausible commands, setpoints,
@@ -22,7 +22,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use arbitrary::{Arbitrary, Unstructured};
-use autopilot::daemon::bridge::{GcsInput, Out};
+use autopilot::daemon::io::{GcsInput, Out};
 use autopilot::daemon::modes::FlightMode;
 use mavlink::Message;
 use mavlink::dialects::common::{self as mav, MavCmd, MavFrame, MavMessage};

@@ -1,5 +1,5 @@
 //! Measurement fuzz: glitched plant measurements through `handle_measurement` (and
-//! through `bridge::measurement` first, as ODOMETRY, where the run loop does that), into
+//! through `wire::inbound::measurement` first, as ODOMETRY, where the run loop does that), into
 //! an armed vehicle holding station on a steady pose at 1 kHz.
 //!
 //! Glitches: outliers (1e3, 1e10, 3.4e38, either sign, in any axis, one at a time and in
@@ -22,7 +22,7 @@
 use std::f64::consts::PI;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use autopilot::daemon::bridge::Measurement;
+use autopilot::daemon::io::Measurement;
 use autopilot::daemon::modes::FlightMode;
 use mavlink::dialects::common::{self as mav, MavFrame};
 use proptest::collection::vec;
@@ -42,7 +42,7 @@ static FUZZED: AtomicU64 = AtomicU64::new(0);
 #[derive(Debug, Clone)]
 enum Glitch {
     /// `burst` measurements with `axis` (x, y, z, yaw) at `value`; as ODOMETRY (f32,
-    /// through the bridge) or straight to the core.
+    /// through the wire layer) or straight to the core.
     Outlier {
         axis: usize,
         value: f64,
@@ -343,7 +343,7 @@ fn holds_through_mixed_glitches() {
 
 #[test]
 fn any_odometry_is_refused_or_finite() {
-    // The bridge alone, then the core: a random ODOMETRY (every field from special or
+    // The wire layer alone, then the core: a random ODOMETRY (every field from special or
     // random values) is refused, or becomes a finite measurement whose actuation is
     // finite and within [-1, 1] (Sim::odometry and Sim::measure check both).
     let f = || {

@@ -15,7 +15,8 @@ use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use autopilot::daemon::bridge::{Measurement, measurement};
+use autopilot::daemon::io::Measurement;
+use autopilot::daemon::wire::inbound::measurement;
 use autopilot::daemon::{AutopilotConfig, DaemonConfig};
 use control::control_loop::{Detection, Manual};
 use control::gate::{Gate, Verdict};

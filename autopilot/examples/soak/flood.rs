@@ -4,8 +4,9 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering::Relaxed};
 use std::time::{Duration, Instant};
 
 use arbitrary::{Arbitrary, Unstructured};
-use autopilot::daemon::bridge::{self, GcsInput};
+use autopilot::daemon::io::GcsInput;
 use autopilot::daemon::links::{self, Inbound};
+use autopilot::daemon::wire::inbound;
 use mavlink::dialects::common::{self as mav, MavMessage};
 
 /// xorshift64*: a small deterministic generator for the flood.
@@ -36,7 +37,7 @@ fn commanding(bytes: &[u8]) -> bool {
     links::datagram_frames(bytes, 0, &mut ev);
     ev.iter().any(|e| match e {
         Inbound::Frame { msg, .. } => !matches!(
-            bridge::inbound(msg, 1, 1),
+            inbound::decode(msg, 1, 1),
             None | Some(
                 GcsInput::Heartbeat { .. }
                     | GcsInput::ParamRequestList

@@ -1,17 +1,18 @@
-//! COMMAND_LONG and COMMAND_INT parameters decoded into [`Command`], each field checked
-//! for its encoding: a flag is exactly 0 or 1, a number meant as an integer is whole and
-//! in range, and NaN or infinity is never read as a value. A parameter that fails
-//! decodes as [`Command::Malformed`], which is denied with the reason and changes
-//! nothing. Range checks that depend on the vehicle's state (speeds, depths, items)
-//! are `gcs.rs`'s.
-#![allow(deprecated)] // MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: see bridge.rs
+//! Ground-station commands as the daemon's own types: what the core handles
+//! ([`Command`], already checked for its encoding by `wire::inbound`), what the
+//! acknowledgement needs ([`CommandRequest`], [`AckResult`]), and the last result kept
+//! for retransmissions ([`CachedAck`]). Range checks that depend on the vehicle's state
+//! (speeds, depths, items) are `gcs.rs`'s.
 
 use std::fmt;
+use std::time::Duration;
 
-use mavlink::dialects::common::{MavCmd, MavModeFlag};
+use super::telemetry::Stream;
 
-/// param2 of MAV_CMD_COMPONENT_ARM_DISARM that skips the checks (MAVLink spec).
-pub const FORCE_MAGIC: f32 = 21196.0;
+/// The number of a command as the ground station sent it, echoed in its COMMAND_ACK:
+/// the core compares it (retransmissions) and passes it back, without reading it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct CommandId(pub u16);
 
 /// A command parameter that does not decode.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,8 +35,20 @@ impl fmt::Display for BadParam {
     }
 }
 
+/// A message a ground station names by its id (MAV_CMD_REQUEST_MESSAGE,
+/// MAV_CMD_SET_MESSAGE_INTERVAL) that the daemon sends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Message {
+    /// A telemetry stream's message.
+    Stream(Stream),
+    /// AUTOPILOT_VERSION.
+    Version,
+    /// GPS_GLOBAL_ORIGIN.
+    Origin,
+}
+
 /// A ground-station command, decoded.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Command {
     /// MAV_CMD_COMPONENT_ARM_DISARM.
     ArmDisarm {
@@ -51,13 +64,15 @@ pub enum Command {
     },
     /// MAV_CMD_REQUEST_MESSAGE.
     RequestMessage {
-        /// Message id.
-        id: u32,
+        /// The message asked for (None: one the daemon does not send).
+        message: Option<Message>,
     },
     /// MAV_CMD_SET_MESSAGE_INTERVAL.
     SetMessageInterval {
-        /// Message id.
+        /// The message id as received (for texts).
         id: u32,
+        /// The stream of that message (None: not a stream).
+        stream: Option<Stream>,
         /// Interval (us): -1 off, 0 default.
         interval_us: f64,
     },
@@ -93,17 +108,23 @@ pub enum Command {
         /// param2 = 1: reset the mission (jump counters) as well.
         reset: bool,
     },
-    /// A supported command with a parameter that does not decode: denied.
-    Malformed(BadParam),
+    /// A supported command with a parameter that does not decode: denied with the
+    /// reason, nothing changes.
+    Malformed {
+        /// The command's name for the text (e.g. `ARM_DISARM`).
+        command: String,
+        /// The parameter.
+        bad: BadParam,
+    },
     /// Anything else.
     Unsupported,
 }
 
 /// A command with what its acknowledgement needs.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct CommandRequest {
     /// Echoed in COMMAND_ACK.
-    pub cmd: MavCmd,
+    pub cmd: CommandId,
     /// Decoded.
     pub command: Command,
     /// Raw parameters, for idempotency checks.
@@ -112,213 +133,57 @@ pub struct CommandRequest {
     pub confirmation: u8,
 }
 
-fn bad(i: usize, p: &[f32; 7], expected: &'static str) -> BadParam {
-    BadParam {
-        param: i as u8 + 1,
-        value: p[i],
-        expected,
-    }
+/// COMMAND_ACK result.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AckResult {
+    /// MAV_RESULT_ACCEPTED.
+    Accepted,
+    /// MAV_RESULT_DENIED.
+    Denied,
+    /// MAV_RESULT_UNSUPPORTED.
+    Unsupported,
 }
 
-/// param `i` as a flag: exactly 0 or 1.
-fn flag(p: &[f32; 7], i: usize) -> Result<bool, BadParam> {
-    match p[i] {
-        0.0 => Ok(false),
-        1.0 => Ok(true),
-        _ => Err(bad(i, p, "0 or 1")),
-    }
+/// How long a command result is remembered for retransmissions (wall clock).
+const RETRANSMIT_WINDOW: Duration = Duration::from_secs(3);
+
+/// The last command executed, so that a retransmission (higher `confirmation`) is
+/// answered with the same result instead of being executed twice.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CachedAck {
+    source: (u8, u8),
+    cmd: CommandId,
+    params: [f32; 7],
+    result: AckResult,
+    at: Duration,
 }
 
-/// param `i` as a whole number in [lo, hi].
-fn whole(
-    p: &[f32; 7],
-    i: usize,
-    lo: f64,
-    hi: f64,
-    expected: &'static str,
-) -> Result<f64, BadParam> {
-    let v = f64::from(p[i]);
-    if v.is_finite() && v.fract() == 0.0 && (lo..=hi).contains(&v) {
-        Ok(v)
-    } else {
-        Err(bad(i, p, expected))
-    }
-}
-
-/// param `i` finite.
-fn finite(p: &[f32; 7], i: usize, expected: &'static str) -> Result<f64, BadParam> {
-    let v = f64::from(p[i]);
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(bad(i, p, expected))
-    }
-}
-
-/// Decodes the parameters of `cmd` (COMMAND_INT's x, y, z are params 5 to 7).
-pub fn command(cmd: MavCmd, p: &[f32; 7]) -> Command {
-    decode(cmd, p).unwrap_or_else(Command::Malformed)
-}
-
-fn decode(cmd: MavCmd, p: &[f32; 7]) -> Result<Command, BadParam> {
-    const ID: &str = "a message id (whole, 0..16777215)";
-    Ok(match cmd {
-        MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => {
-            let arm = flag(p, 0)?;
-            if !p[1].is_finite() {
-                return Err(bad(1, p, "a number (21196 = force)"));
-            }
-            Command::ArmDisarm {
-                arm,
-                force: p[1] == FORCE_MAGIC,
-            }
+impl CachedAck {
+    /// The result of `req` from `source`, executed at `at`.
+    pub fn new(source: (u8, u8), req: &CommandRequest, result: AckResult, at: Duration) -> Self {
+        CachedAck {
+            source,
+            cmd: req.cmd,
+            params: req.params,
+            result,
+            at,
         }
-        MavCmd::MAV_CMD_DO_SET_MODE => {
-            let base = whole(p, 0, 0.0, 255.0, "a base mode (whole, 0..255)")? as u32;
-            let custom = (base & MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as u32) != 0;
-            Command::SetMode {
-                custom_mode: if custom {
-                    Some(whole(p, 1, 0.0, f64::from(u32::MAX), "a custom mode (whole)")? as u32)
-                } else {
-                    None
-                },
-            }
-        }
-        MavCmd::MAV_CMD_REQUEST_MESSAGE => Command::RequestMessage {
-            id: whole(p, 0, 0.0, 16_777_215.0, ID)? as u32,
-        },
-        MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => Command::SetMessageInterval {
-            id: whole(p, 0, 0.0, 16_777_215.0, ID)? as u32,
-            interval_us: finite(p, 1, "an interval (us; -1 off, 0 default)")?,
-        },
-        MavCmd::MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => Command::RequestCapabilities,
-        MavCmd::MAV_CMD_CONDITION_YAW => {
-            let relative = flag(p, 3)?;
-            let angle_deg = if relative {
-                finite(p, 0, "an angle (deg, -360..360 relative)")
-                    .ok()
-                    .filter(|a| a.abs() <= 360.0)
-                    .ok_or_else(|| bad(0, p, "an angle (deg, -360..360 relative)"))?
-            } else {
-                finite(p, 0, "an angle (deg, 0..360)")
-                    .ok()
-                    .filter(|a| (0.0..=360.0).contains(a))
-                    .ok_or_else(|| bad(0, p, "an angle (deg, 0..360)"))?
-            };
-            Command::ConditionYaw {
-                angle_deg,
-                direction: whole(p, 2, -1.0, 1.0, "a direction (-1 ccw, 0 shortest, 1 cw)")?,
-                relative,
-            }
-        }
-        MavCmd::MAV_CMD_DO_CHANGE_SPEED => Command::ChangeSpeed {
-            kind: whole(p, 0, 0.0, 3.0, "a speed type (0..3)")? as u32,
-            speed: finite(p, 1, "a speed (m/s; -1 no change)")?,
-        },
-        MavCmd::MAV_CMD_NAV_LAND => Command::Land,
-        MavCmd::MAV_CMD_MISSION_START => Command::MissionStart {
-            first: whole(p, 0, 0.0, 65535.0, "an item number (whole, 0..65535)")? as u16,
-        },
-        MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT => {
-            let seq = whole(p, 0, -1.0, 65535.0, "an item number (whole; -1 no change)")?;
-            Command::SetMissionCurrent {
-                seq: (seq >= 0.0).then_some(seq as u16),
-                reset: flag(p, 1)?,
-            }
-        }
-        _ => Command::Unsupported,
-    })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn p(v: &[f32]) -> [f32; 7] {
-        let mut p = [0.0; 7];
-        p[..v.len()].copy_from_slice(v);
-        p
     }
 
-    #[test]
-    fn flags_and_whole_numbers_are_exact() {
-        let arm = MavCmd::MAV_CMD_COMPONENT_ARM_DISARM;
-        assert!(matches!(command(arm, &p(&[f32::NAN])), Command::Malformed(b) if b.param == 1));
-        assert!(matches!(command(arm, &p(&[0.5])), Command::Malformed(_)));
-        assert!(
-            matches!(command(arm, &p(&[1.0, f32::NAN])), Command::Malformed(b) if b.param == 2)
-        );
-        assert_eq!(
-            command(arm, &p(&[1.0, 21196.0])),
-            Command::ArmDisarm {
-                arm: true,
-                force: true
-            }
-        );
-        assert_eq!(
-            command(arm, &p(&[0.0, 21196.3])),
-            Command::ArmDisarm {
-                arm: false,
-                force: false
-            }
-        );
-        let interval = MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL;
-        assert!(matches!(
-            command(interval, &p(&[f32::NAN, 1e6])),
-            Command::Malformed(_)
-        ));
-        assert!(matches!(
-            command(interval, &p(&[0.5, 1e6])),
-            Command::Malformed(_)
-        ));
-        let mode = MavCmd::MAV_CMD_DO_SET_MODE;
-        assert!(matches!(
-            command(mode, &p(&[1.0, f32::NAN])),
-            Command::Malformed(_)
-        ));
-        assert!(matches!(
-            command(mode, &p(&[1.0, 2.5])),
-            Command::Malformed(_)
-        ));
-        assert_eq!(
-            command(mode, &p(&[1.0, 2.0])),
-            Command::SetMode {
-                custom_mode: Some(2)
-            }
-        );
-        let start = MavCmd::MAV_CMD_MISSION_START;
-        assert!(matches!(command(start, &p(&[1.5])), Command::Malformed(_)));
-        let current = MavCmd::MAV_CMD_DO_SET_MISSION_CURRENT;
-        assert!(matches!(
-            command(current, &p(&[1.0, f32::NAN])),
-            Command::Malformed(_)
-        ));
-        assert_eq!(
-            command(current, &p(&[-1.0])),
-            Command::SetMissionCurrent {
-                seq: None,
-                reset: false
-            }
-        );
-        let yaw = MavCmd::MAV_CMD_CONDITION_YAW;
-        assert!(matches!(command(yaw, &p(&[400.0])), Command::Malformed(_)));
-        assert!(matches!(command(yaw, &p(&[-10.0])), Command::Malformed(_)));
-        assert!(matches!(
-            command(yaw, &p(&[-10.0, 0.0, 2.0, 1.0])),
-            Command::Malformed(_)
-        ));
-        assert!(matches!(
-            command(yaw, &p(&[90.0, 0.0, 0.0, f32::NAN])),
-            Command::Malformed(_)
-        ));
-        let speed = MavCmd::MAV_CMD_DO_CHANGE_SPEED;
-        assert!(matches!(
-            command(speed, &p(&[f32::NAN, 0.3])),
-            Command::Malformed(_)
-        ));
-        assert!(matches!(
-            command(speed, &p(&[1.0, f32::INFINITY])),
-            Command::Malformed(_)
-        ));
+    /// The result to answer again when `req` from `source` at `now` retransmits this
+    /// command: a confirmation above 0, the same sender, command and parameters, within
+    /// `RETRANSMIT_WINDOW`.
+    pub fn retransmitted(
+        &self,
+        source: (u8, u8),
+        req: &CommandRequest,
+        now: Duration,
+    ) -> Option<AckResult> {
+        (req.confirmation > 0
+            && self.source == source
+            && self.cmd == req.cmd
+            && self.params == req.params
+            && now.saturating_sub(self.at) <= RETRANSMIT_WINDOW)
+            .then_some(self.result)
     }
 }

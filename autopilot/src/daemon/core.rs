@@ -26,26 +26,15 @@ use control::control_loop::Detection;
 use control::gate::Gate;
 use control::{ControlLoop, Output};
 
-use super::bridge::{Actuation, Out, Severity, Sticks, SystemState};
+use super::commands::CachedAck;
 use super::config::{DaemonConfig, GcsAction};
+use super::io::{Actuation, Dest, Out, Severity, Sticks, SystemState};
 use super::modes::FlightMode;
 use super::params::{Params, Settings};
 use super::stats::LoopStats;
 use super::statustext::TextBudget;
 use super::telemetry::{Scheduler, Stream};
 use guidance::shaper::{Limits, Shaper, Target};
-
-/// Where an output goes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Dest {
-    /// Every ground-station link.
-    AllGcs,
-    /// The link a request came from.
-    Link(LinkId),
-}
-
-/// Identifies a ground-station link (assigned by the I/O layer).
-pub type LinkId = u32;
 
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Last {
@@ -103,7 +92,7 @@ pub struct Autopilot {
     pub(super) sticks: Sticks,
     pub(super) sticks_at: Option<Duration>,
     pub(super) setpoint_at: Option<f64>,
-    pub(super) last_command: Option<super::gcs::CachedAck>,
+    pub(super) last_command: Option<CachedAck>,
     pub(super) telemetry: Scheduler,
     /// Loop timing (measured by the I/O layer, exported as telemetry).
     pub(super) stats: LoopStats,

@@ -6,8 +6,8 @@ use model::Vector6;
 use control::control_loop::Detection;
 use control::fdi::{Diagnosis, Kind, names};
 
-use super::bridge::Severity;
 use super::core::Autopilot;
+use super::io::Severity;
 
 /// The STATUSTEXT of a declaration, with its severity: at most 50 characters, one
 /// message, e.g. `Thruster 3 fault: 24% effective (t=15.21s)`; several thrusters named

@@ -1,32 +1,17 @@
-//! Ground-station input: commands, modes, setpoints, sticks, parameters.
+//! Ground-station input: commands, modes, setpoints, sticks, parameters, as the
+//! daemon's own types ([`GcsInput`], [`Command`]); each command is acknowledged with
+//! the id it came with, and a retransmission is answered from [`CachedAck`].
 
 use std::time::Duration;
 
-use mavlink::dialects::common::MavCmd;
 use model::wrap_angle;
 
-use super::bridge::{AckResult, Command, CommandRequest, GcsInput, Out, Severity};
-use super::core::{Autopilot, Dest, LinkId};
+use super::commands::{AckResult, CachedAck, Command, CommandRequest, Message};
+use super::core::Autopilot;
+use super::io::{Dest, GcsInput, LinkId, Out, Severity};
 use super::modes::FlightMode;
-use super::telemetry::{OnDemand, Stream};
+use super::telemetry::OnDemand;
 use guidance::shaper::Target;
-
-/// The last command executed, so that a retransmission (higher `confirmation`) is
-/// answered with the same result instead of being executed twice.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CachedAck {
-    source: (u8, u8),
-    cmd: MavCmd,
-    params: [f32; 7],
-    result: AckResult,
-    at: Duration,
-}
-
-/// How long a command result is remembered for retransmissions (wall clock).
-const RETRANSMIT_WINDOW: Duration = Duration::from_secs(3);
-
-const AUTOPILOT_VERSION_ID: u32 = 148;
-const GPS_GLOBAL_ORIGIN_ID: u32 = 49;
 
 impl Autopilot {
     /// A decoded message from ground-station link `link`, sent by (system, component).
@@ -49,6 +34,7 @@ impl Autopilot {
             GcsInput::SetMode {
                 custom_mode,
                 custom,
+                ack,
             } => {
                 let result = if custom {
                     self.set_mode(custom_mode)
@@ -59,7 +45,7 @@ impl Autopilot {
                 self.send(
                     Dest::Link(link),
                     Out::CommandAck {
-                        cmd: MavCmd::MAV_CMD_DO_SET_MODE,
+                        cmd: ack,
                         result,
                         target: source,
                     },
@@ -167,24 +153,17 @@ impl Autopilot {
         req: &CommandRequest,
         now: Duration,
     ) {
-        if req.confirmation > 0 {
-            if let Some(c) = self.last_command {
-                if c.source == source
-                    && c.cmd == req.cmd
-                    && c.params == req.params
-                    && now.saturating_sub(c.at) <= RETRANSMIT_WINDOW
-                {
-                    self.send(
-                        Dest::Link(link),
-                        Out::CommandAck {
-                            cmd: req.cmd,
-                            result: c.result,
-                            target: source,
-                        },
-                    );
-                    return;
-                }
-            }
+        let cached = self.last_command.as_ref();
+        if let Some(result) = cached.and_then(|c| c.retransmitted(source, req, now)) {
+            self.send(
+                Dest::Link(link),
+                Out::CommandAck {
+                    cmd: req.cmd,
+                    result,
+                    target: source,
+                },
+            );
+            return;
         }
         let result = match req.command {
             Command::ArmDisarm { arm: true, force } => {
@@ -220,14 +199,12 @@ impl Autopilot {
                 };
                 self.deny_with_reason("Set mission current", r)
             }
-            Command::RequestMessage { id } => {
-                let what = match Stream::from_message_id(id) {
-                    Some(s) => Some(OnDemand::Stream(s)),
-                    None if id == GPS_GLOBAL_ORIGIN_ID && self.origin.is_some() => {
-                        Some(OnDemand::Origin)
-                    }
-                    None if id == AUTOPILOT_VERSION_ID => Some(OnDemand::Version),
-                    None => None,
+            Command::RequestMessage { message } => {
+                let what = match message {
+                    Some(Message::Stream(s)) => Some(OnDemand::Stream(s)),
+                    Some(Message::Origin) if self.origin.is_some() => Some(OnDemand::Origin),
+                    Some(Message::Version) => Some(OnDemand::Version),
+                    _ => None,
                 };
                 match what {
                     Some(what) => self.send_on_demand(link, what, now),
@@ -235,7 +212,11 @@ impl Autopilot {
                 }
             }
             Command::RequestCapabilities => self.send_on_demand(link, OnDemand::Version, now),
-            Command::SetMessageInterval { id, interval_us } => match Stream::from_message_id(id) {
+            Command::SetMessageInterval {
+                id,
+                stream,
+                interval_us,
+            } => match stream {
                 Some(s) => {
                     let r = self
                         .telemetry
@@ -257,21 +238,12 @@ impl Autopilot {
                 let r = self.change_speed(kind, speed);
                 self.deny_with_reason("DO_CHANGE_SPEED", r)
             }
-            Command::Malformed(bad) => {
-                let name = format!("{:?}", req.cmd);
-                let name = name.trim_start_matches("MAV_CMD_");
-                let name = name.trim_start_matches("COMPONENT_").to_string();
-                self.deny_with_reason(&name, Err(bad.to_string()))
+            Command::Malformed { ref command, bad } => {
+                self.deny_with_reason(command, Err(bad.to_string()))
             }
             Command::Unsupported => AckResult::Unsupported,
         };
-        self.last_command = Some(CachedAck {
-            source,
-            cmd: req.cmd,
-            params: req.params,
-            result,
-            at: now,
-        });
+        self.last_command = Some(CachedAck::new(source, req, result, now));
         self.send(
             Dest::Link(link),
             Out::CommandAck {

@@ -18,8 +18,8 @@ use model::Vector4;
 
 use control::gate::Refusal;
 
-use super::bridge::{Actuation, BadMeasurement, Severity};
 use super::core::Autopilot;
+use super::io::{Actuation, BadMeasurement, Severity};
 use super::modes::FlightMode;
 
 /// Fewest seconds of vehicle time between two STATUSTEXTs about refused measurements.

@@ -15,9 +15,9 @@ use model::{Frame, Problems, Vehicle};
 
 use control::alloc::Allocator;
 
-use super::bridge::Setpoint;
 use super::config::{MissionSection, ReferenceSection};
 use super::core::axis_limits;
+use super::io::Setpoint;
 use guidance::shaper::Target;
 
 /// The vehicle's limits: configured depths, top speeds derived from the frame.

@@ -20,7 +20,7 @@ use tokio::net::{TcpListener, TcpStream, UdpSocket};
 use tokio::sync::mpsc;
 use tracing::{info, warn};
 
-use super::core::LinkId;
+use super::io::LinkId;
 
 /// Frames queued for one link; beyond this, frames for a slow link are dropped.
 pub const QUEUE: usize = 4096;

@@ -13,9 +13,8 @@ use mission::protocol::{Event, In, Peer, Protocol};
 use mission::{Mission, Origin};
 use model::wrap_angle;
 
-use super::bridge::{Out, Severity};
-use super::core::{Autopilot, Dest, LinkId};
-use super::mission_wire::Progress;
+use super::core::Autopilot;
+use super::io::{Dest, LinkId, Out, Progress, Severity};
 use super::modes::FlightMode;
 use super::params::Settings;
 use guidance::shaper::Target;

@@ -13,13 +13,14 @@ use mavlink::dialects::common::{self as mav, MavMessage};
 use tokio::sync::mpsc;
 use tracing::{info, warn};
 
-use super::bridge::{self, Out};
 use super::config::DaemonConfig;
-use super::core::{Autopilot, Dest, LinkId};
+use super::core::Autopilot;
+use super::io::{Dest, LinkId, Out, Severity};
 use super::links::{self, Ids, Inbound};
 use super::persist;
 use super::plant::{PlantEvent, PlantLink};
 use super::stats::LoopReport;
+use super::wire::{inbound, outbound};
 
 /// How the daemon runs (command-line overrides of the configuration).
 #[derive(Debug, Clone)]
@@ -150,12 +151,12 @@ impl Daemon {
             PlantEvent::Message(_) | PlantEvent::Closed => return,
         };
         let received = Instant::now();
-        let act = match bridge::measurement(&o) {
+        let act = match inbound::measurement(&o) {
             Ok(m) => self.ap.handle_measurement(&m, self.start.elapsed()),
             Err(e) => self.ap.handle_bad_measurement(e, o.time_usec),
         };
         let Some(act) = act else { return };
-        let frame = self.enc.frame(None, &bridge::actuator_controls(&act));
+        let frame = self.enc.frame(None, &outbound::actuator_controls(&act));
         self.plant.write(&frame).await;
         self.record_step(received);
     }
@@ -184,7 +185,7 @@ impl Daemon {
             Inbound::Frame { link, header, msg } => {
                 let source = (header.system_id as u8, header.component_id);
                 let (sys, comp) = (self.enc.system_id, self.enc.component_id);
-                if let Some(input) = bridge::inbound(&msg, sys, comp) {
+                if let Some(input) = inbound::decode(&msg, sys, comp) {
                     self.ap
                         .handle_gcs(link, source, input, self.start.elapsed());
                 }
@@ -210,7 +211,7 @@ impl Daemon {
         if let Some(stored) = self.ap.poll_persist_mission() {
             if let Err(e) = persist::save_mission(&self.state_dir, &stored) {
                 self.ap.say(
-                    bridge::Severity::Error,
+                    Severity::Error,
                     format!("Mission not saved ({e}): kept in memory only"),
                 );
             }
@@ -301,7 +302,7 @@ fn route(
     out: &Out,
     dropped: &mut u64,
 ) {
-    for msg in bridge::outbound(out) {
+    for msg in outbound::encode(out) {
         let mut send = |id: LinkId, tx: &mpsc::Sender<Vec<u8>>| {
             if tx.try_send(enc.frame(Some(id), &msg)).is_err() {
                 *dropped += 1;

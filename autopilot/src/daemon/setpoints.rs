@@ -3,8 +3,8 @@
 
 use model::wrap_angle;
 
-use super::bridge::{Setpoint, Severity};
 use super::core::Autopilot;
+use super::io::{Setpoint, Severity};
 use super::limits::{SetpointBounds, check_setpoint};
 use super::modes::FlightMode;
 use guidance::shaper::Target;

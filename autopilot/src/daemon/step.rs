@@ -10,8 +10,8 @@ use control::control_loop::Manual;
 
 use control::gate::Verdict;
 
-use super::bridge::{Actuation, Measurement, Severity};
 use super::core::{Autopilot, Last};
+use super::io::{Actuation, Measurement, Severity};
 use super::modes::FlightMode;
 use guidance::shaper::{Shaper, Target};
 

@@ -2,8 +2,8 @@
 
 use guidance::Reference;
 
-use super::bridge::Out;
-use super::core::{Autopilot, Dest};
+use super::core::Autopilot;
+use super::io::{Dest, Out};
 use super::telemetry::Stream;
 
 impl Autopilot {

@@ -11,26 +11,26 @@ use model::Problems;
 
 use super::config::TelemetrySection;
 
-/// A periodic telemetry stream.
+/// A periodic telemetry stream (its message id is `wire`'s).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Stream {
-    /// HEARTBEAT (0).
+    /// HEARTBEAT.
     Heartbeat,
-    /// SYS_STATUS (1).
+    /// SYS_STATUS.
     SysStatus,
-    /// ATTITUDE (30).
+    /// ATTITUDE.
     Attitude,
-    /// LOCAL_POSITION_NED (32).
+    /// LOCAL_POSITION_NED.
     LocalPosition,
-    /// SERVO_OUTPUT_RAW (36).
+    /// SERVO_OUTPUT_RAW.
     ServoOutput,
-    /// VFR_HUD (74).
+    /// VFR_HUD.
     VfrHud,
-    /// POSITION_TARGET_LOCAL_NED (85).
+    /// POSITION_TARGET_LOCAL_NED.
     PositionTarget,
-    /// NAMED_VALUE_FLOAT (251): the group of per-channel and loop values.
+    /// NAMED_VALUE_FLOAT: the group of per-channel and loop values.
     Named,
-    /// MISSION_CURRENT (42).
+    /// MISSION_CURRENT.
     MissionCurrent,
 }
 
@@ -47,26 +47,6 @@ impl Stream {
         Stream::Named,
         Stream::MissionCurrent,
     ];
-
-    /// MAVLink message id.
-    pub fn message_id(self) -> u32 {
-        match self {
-            Stream::Heartbeat => 0,
-            Stream::SysStatus => 1,
-            Stream::Attitude => 30,
-            Stream::LocalPosition => 32,
-            Stream::ServoOutput => 36,
-            Stream::VfrHud => 74,
-            Stream::PositionTarget => 85,
-            Stream::Named => 251,
-            Stream::MissionCurrent => 42,
-        }
-    }
-
-    /// The stream of a message id.
-    pub fn from_message_id(id: u32) -> Option<Stream> {
-        Stream::ALL.into_iter().find(|s| s.message_id() == id)
-    }
 
     fn index(self) -> usize {
         Stream::ALL.iter().position(|s| *s == self).expect("in ALL")
@@ -346,7 +326,6 @@ mod tests {
             s.set_interval(Stream::Named, 50_000.0, Duration::ZERO)
                 .is_err()
         );
-        assert_eq!(Stream::from_message_id(251), Some(Stream::Named));
     }
 
     #[test]

@@ -1,14 +1,16 @@
 //! Ground-station commands and parameters as MAVLink would bring them (shared by the
 //! core-level command tests).
 
-use autopilot::daemon::bridge::{self, AckResult, GcsInput, Out};
+use autopilot::daemon::commands::AckResult;
+use autopilot::daemon::io::{GcsInput, Out};
+use autopilot::daemon::wire::inbound;
 use mavlink::dialects::common::{self as mav, MavCmd, MavMessage};
 
 use super::Rig;
 
 /// The decoded form of a MAVLink message from the ground station.
 pub fn decode(msg: &MavMessage) -> GcsInput {
-    bridge::inbound(msg, 1, 1).expect("addressed to us")
+    inbound::decode(msg, 1, 1).expect("addressed to us")
 }
 
 pub fn command_long(cmd: MavCmd, p: [f32; 7]) -> MavMessage {
@@ -47,7 +49,7 @@ pub fn send_now(r: &mut Rig, cmd: MavCmd, p: &[f32]) -> AckResult {
     r.outs
         .iter()
         .find_map(|o| match o {
-            Out::CommandAck { cmd: c, result, .. } if *c == cmd => Some(*result),
+            Out::CommandAck { cmd: c, result, .. } if *c == cmd.into() => Some(*result),
             _ => None,
         })
         .expect("every command is acknowledged")

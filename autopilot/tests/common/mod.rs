@@ -7,9 +7,8 @@ pub mod commands;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use autopilot::daemon::bridge::{
-    AckResult, Command, CommandRequest, GcsInput, Measurement, Out, Setpoint, SetpointUse,
-};
+use autopilot::daemon::commands::{AckResult, Command, CommandRequest};
+use autopilot::daemon::io::{GcsInput, Measurement, Out, Setpoint, SetpointUse};
 use autopilot::daemon::modes::FlightMode;
 use autopilot::daemon::{Autopilot, AutopilotConfig, DaemonConfig};
 use mavlink::dialects::common::MavCmd;
@@ -82,7 +81,7 @@ impl Rig {
     pub fn command(&mut self, command: Command, cmd: MavCmd, confirmation: u8) -> AckResult {
         self.outs.clear();
         self.gcs(GcsInput::Command(CommandRequest {
-            cmd,
+            cmd: cmd.into(),
             command,
             params: [0.0; 7],
             confirmation,
@@ -90,7 +89,7 @@ impl Rig {
         self.outs
             .iter()
             .find_map(|o| match o {
-                Out::CommandAck { cmd: c, result, .. } if *c == cmd => Some(*result),
+                Out::CommandAck { cmd: c, result, .. } if *c == cmd.into() => Some(*result),
                 _ => None,
             })
             .expect("every command is acknowledged")

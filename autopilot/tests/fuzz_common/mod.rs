@@ -7,10 +7,11 @@ use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
-use autopilot::daemon::bridge::{self, Actuation, GcsInput, Measurement, Out};
-use autopilot::daemon::core::Dest;
+use autopilot::daemon::commands::AckResult;
+use autopilot::daemon::io::{Actuation, Dest, GcsInput, Measurement, Out};
 use autopilot::daemon::links::{self, Inbound};
 use autopilot::daemon::modes::FlightMode;
+use autopilot::daemon::wire::{inbound, outbound};
 use autopilot::daemon::{Autopilot, AutopilotConfig, DaemonConfig};
 use mavlink::Message;
 use mavlink::dialects::common::MavMessage;
@@ -172,18 +173,18 @@ impl Sim {
         Ok(act)
     }
 
-    /// An ODOMETRY through the bridge's check, then (when accepted) the core, as
+    /// An ODOMETRY through the wire layer's check, then (when accepted) the core, as
     /// `run.rs` does it.
     pub fn odometry(
         &mut self,
         o: &mavlink::dialects::common::ODOMETRY_DATA,
     ) -> Result<Option<Actuation>, TestCaseError> {
-        match bridge::measurement(o) {
+        match inbound::measurement(o) {
             Ok(m) => {
                 let finite = m.pos.iter().all(|v| v.is_finite()) && m.yaw.is_finite();
                 if !finite {
                     return Err(TestCaseError::fail(format!(
-                        "bridge::measurement accepted a non-finite pose: {m:?}"
+                        "inbound::measurement accepted a non-finite pose: {m:?}"
                     )));
                 }
                 self.measure(&m)
@@ -250,7 +251,7 @@ impl Sim {
                 continue;
             };
             let source = (header.system_id as u8, header.component_id);
-            let Some(input) = bridge::inbound(&msg, SYS, COMP) else {
+            let Some(input) = inbound::decode(&msg, SYS, COMP) else {
                 continue;
             };
             if !deliver(&input) {
@@ -328,7 +329,7 @@ pub fn frame(source: (u8, u8), seq: u8, msg: &MavMessage) -> Vec<u8> {
 /// An output encodes to frames that decode back to the same bytes (what a ground station
 /// receives is what was meant, NaN included).
 pub fn check_encodable(out: &Out) -> Result<(), TestCaseError> {
-    for msg in bridge::outbound(out) {
+    for msg in outbound::encode(out) {
         let f = frame((SYS, COMP), 7, &msg);
         let mut events = Vec::new();
         links::datagram_frames(&f, 0, &mut events);
@@ -354,12 +355,12 @@ pub fn check_encodable(out: &Out) -> Result<(), TestCaseError> {
 /// COMMAND_ACK other than ACCEPTED) leaves mode and arming unchanged; a non-commanding
 /// input changes neither and persists nothing; only an accepted PARAM_SET persists.
 pub fn check_delivered(d: &Delivered) -> Result<(), TestCaseError> {
-    let refused = d.outs.iter().any(|(_, o)| {
-        matches!(o, Out::CommandAck { result, .. } if *result != bridge::AckResult::Accepted)
-    });
-    let accepted = d.outs.iter().any(|(_, o)| {
-        matches!(o, Out::CommandAck { result, .. } if *result == bridge::AckResult::Accepted)
-    });
+    let refused = d.outs.iter().any(
+        |(_, o)| matches!(o, Out::CommandAck { result, .. } if *result != AckResult::Accepted),
+    );
+    let accepted = d.outs.iter().any(
+        |(_, o)| matches!(o, Out::CommandAck { result, .. } if *result == AckResult::Accepted),
+    );
     for (i, on) in [true, accepted, refused, d.before != d.after, d.persisted]
         .into_iter()
         .enumerate()

@@ -1,5 +1,6 @@
-//! The mission half of the bridge: MISSION_* and GPS origin messages to and from the
-//! mission crate's own types ([`mission::protocol::In`] and [`mission::protocol::Out`]).
+//! The mission messages: MISSION_* and the GPS origin to and from the mission crate's
+//! own types ([`mission::protocol::In`] and [`mission::protocol::Out`]), and
+//! MISSION_CURRENT of a [`Progress`].
 //!
 //! Items are kept in the MISSION_ITEM_INT form; a legacy float MISSION_ITEM is converted
 //! on the way in (positions to 1e-7 degrees or 1e-4 m) and back on the way out when the
@@ -16,7 +17,7 @@ use mission::items::{Item, MissionResult};
 use mission::protocol::{In, MissionType, Out};
 use num_traits::FromPrimitive;
 
-use super::bridge::GcsInput;
+use super::super::io::{GcsInput, Progress};
 
 fn mission_type(t: MavMissionType) -> MissionType {
     match t {
@@ -32,7 +33,7 @@ fn mav_mission_type(t: MissionType) -> MavMissionType {
     }
 }
 
-/// Decodes a mission message already known to be addressed to us.
+/// Decodes a mission message (whether it is addressed to us is the caller's check).
 pub fn inbound(msg: &MavMessage) -> Option<GcsInput> {
     Some(match msg {
         MavMessage::MISSION_COUNT(m) => GcsInput::Mission(In::Count {
@@ -100,7 +101,7 @@ pub fn inbound(msg: &MavMessage) -> Option<GcsInput> {
 }
 
 /// MAV_MISSION_RESULT of a mission result.
-pub fn mav_result(r: MissionResult) -> MavMissionResult {
+fn mav_result(r: MissionResult) -> MavMissionResult {
     use MavMissionResult as M;
     match r {
         MissionResult::Accepted => M::MAV_MISSION_ACCEPTED,
@@ -196,21 +197,6 @@ pub fn outbound(out: &Out, target: (u8, u8)) -> MavMessage {
             opaque_id,
         }),
     }
-}
-
-/// What MISSION_CURRENT reports.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Progress {
-    /// Current item.
-    pub seq: u16,
-    /// Items stored (0 = none).
-    pub total: u16,
-    /// Executor state (None: no mission).
-    pub state: Option<State>,
-    /// The vehicle is in AUTO and armed.
-    pub flying: bool,
-    /// The stored mission's id.
-    pub mission_id: u32,
 }
 
 /// MISSION_CURRENT of a mission's progress.

@@ -1,203 +1,51 @@
-//! What the daemon sends to ground stations, as its own types, and their MAVLink
-//! encoding (the other half of [`super::bridge`]).
-#![allow(deprecated)] // MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT is what the issue asks for
+//! MAVLink out: an [`Actuation`] into HIL_ACTUATOR_CONTROLS for the plant, an [`Out`]
+//! into the messages ground stations receive (the mission ones through
+//! [`super::mission`]).
+#![allow(deprecated)] // MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT: advertised for older ground stations
 
-use guidance::Reference;
 use mavlink::dialects::common::{
-    self as mav, MavAutopilot, MavCmd, MavFrame, MavMessage, MavModeFlag, MavParamType,
-    MavProtocolCapability, MavResult, MavSeverity, MavState, MavSysStatusSensor, MavType,
-    PositionTargetTypemask,
+    self as mav, HilActuatorControlsFlags, MavAutopilot, MavCmd, MavFrame, MavMessage, MavModeFlag,
+    MavParamType, MavProtocolCapability, MavResult, MavSeverity, MavState, MavSysStatusSensor,
+    MavType, PositionTargetTypemask,
 };
-use mission::Origin;
+use num_traits::FromPrimitive;
 
-use super::mission_wire::{self, Progress};
+use super::super::commands::{AckResult, CommandId};
+use super::super::io::{Actuation, Out, Severity, SystemState};
+use super::super::modes::FlightMode;
+use super::super::params::ParamType;
+use super::mission;
 
-use super::modes::FlightMode;
-use super::params::ParamType;
-
-/// HEARTBEAT system_status.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SystemState {
-    /// Disarmed, ready.
-    Standby,
-    /// Armed.
-    Active,
-    /// A failsafe is active.
-    Critical,
-    /// The plant link is lost.
-    Emergency,
+/// The MAV_CMD of a command id: ids come from decoded commands, so rust-mavlink knows
+/// them.
+fn mav_cmd(id: CommandId) -> MavCmd {
+    MavCmd::from_u16(id.0).unwrap_or_default()
 }
 
-/// STATUSTEXT severity.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Severity {
-    /// MAV_SEVERITY_CRITICAL.
-    Critical,
-    /// MAV_SEVERITY_ERROR.
-    Error,
-    /// MAV_SEVERITY_WARNING.
-    Warning,
-    /// MAV_SEVERITY_NOTICE.
-    Notice,
-    /// MAV_SEVERITY_INFO.
-    Info,
-}
-
-/// COMMAND_ACK result.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum AckResult {
-    /// MAV_RESULT_ACCEPTED.
-    Accepted,
-    /// MAV_RESULT_DENIED.
-    Denied,
-    /// MAV_RESULT_UNSUPPORTED.
-    Unsupported,
-    /// MAV_RESULT_FAILED.
-    Failed,
-}
-
-/// Something the daemon sends to ground stations.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Out {
-    /// HEARTBEAT.
-    Heartbeat {
-        /// Mode.
-        mode: FlightMode,
-        /// Armed.
-        armed: bool,
-        /// Status.
-        state: SystemState,
-    },
-    /// SYS_STATUS.
-    SysStatus {
-        /// Position sensor (the plant link) healthy.
-        sensor_ok: bool,
-        /// Motors healthy.
-        motors_ok: bool,
-        /// Share of the control period spent computing (per mille).
-        load: u16,
-    },
-    /// ATTITUDE (roll = pitch = 0).
-    Attitude {
-        /// Vehicle time (ms).
-        t_ms: u32,
-        /// Estimated yaw (rad).
-        yaw: f64,
-        /// Estimated yaw rate (rad/s).
-        yaw_rate: f64,
-    },
-    /// LOCAL_POSITION_NED: the observer's estimate.
-    LocalPosition {
-        /// Vehicle time (ms).
-        t_ms: u32,
-        /// Position (m).
-        pos: [f64; 3],
-        /// Velocity (m/s).
-        vel: [f64; 3],
-    },
-    /// VFR_HUD.
-    VfrHud {
-        /// Horizontal speed (m/s).
-        speed: f64,
-        /// Depth (m, positive down).
-        depth: f64,
-        /// Climb rate (m/s, positive up).
-        climb: f64,
-        /// Heading (rad).
-        yaw: f64,
-        /// Largest thruster command (0..100 %).
-        throttle: u16,
-    },
-    /// SERVO_OUTPUT_RAW: thrusters as 1100..1900 us.
-    ServoOutput {
-        /// Vehicle time (us).
-        t_us: u64,
-        /// Commands in [-1, 1].
-        commands: [f64; 6],
-    },
-    /// POSITION_TARGET_LOCAL_NED: the current reference.
-    PositionTarget {
-        /// Vehicle time (ms).
-        t_ms: u32,
-        /// Reference.
-        reference: Reference,
-    },
-    /// NAMED_VALUE_FLOAT.
-    Named {
-        /// Vehicle time (ms).
-        t_ms: u32,
-        /// Name (at most 10 characters).
-        name: &'static str,
-        /// Value.
-        value: f64,
-    },
-    /// STATUSTEXT (split into chunks when longer than 50 characters).
-    StatusText {
-        /// Severity.
-        severity: Severity,
-        /// Text.
-        text: String,
-        /// Chunk id.
-        id: u16,
-    },
-    /// COMMAND_ACK.
-    CommandAck {
-        /// The command.
-        cmd: MavCmd,
-        /// Result.
-        result: AckResult,
-        /// Requester (system, component).
-        target: (u8, u8),
-    },
-    /// PARAM_VALUE.
-    ParamValue {
-        /// Id.
-        id: String,
-        /// Value.
-        value: f64,
-        /// Type.
-        kind: ParamType,
-        /// Index.
-        index: u16,
-        /// Count.
-        count: u16,
-    },
-    /// AUTOPILOT_VERSION.
-    AutopilotVersion {
-        /// Our system id (for the uid).
-        system_id: u8,
-    },
-    /// A mission-protocol message for a ground station (system, component).
-    Mission {
-        /// Peer.
-        target: (u8, u8),
-        /// Message.
-        msg: mission::protocol::Out,
-    },
-    /// MISSION_CURRENT.
-    MissionCurrent(Progress),
-    /// MISSION_ITEM_REACHED.
-    ItemReached {
-        /// Item.
-        seq: u16,
-    },
-    /// GPS_GLOBAL_ORIGIN.
-    Origin {
-        /// Origin.
-        origin: Origin,
-        /// Vehicle time (us).
-        t_us: u64,
-    },
-}
-
-/// The message id each telemetry kind is requested by.
-pub fn message_id(name: &str) -> Option<u32> {
-    use mavlink::Message;
-    MavMessage::message_id_from_name(name)
+/// The HIL_ACTUATOR_CONTROLS of an actuation.
+pub fn actuator_controls(a: &Actuation) -> MavMessage {
+    let mut controls = [0.0f32; 16];
+    for (c, v) in controls.iter_mut().zip(a.commands) {
+        *c = v as f32;
+    }
+    let mut mode = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
+    if a.armed {
+        mode |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
+    }
+    MavMessage::HIL_ACTUATOR_CONTROLS(mav::HIL_ACTUATOR_CONTROLS_DATA {
+        time_usec: a.time_usec,
+        controls,
+        mode,
+        flags: if a.lockstep {
+            HilActuatorControlsFlags::HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP
+        } else {
+            HilActuatorControlsFlags::empty()
+        },
+    })
 }
 
 /// Encodes an output (a STATUSTEXT may need several messages).
-pub fn outbound(out: &Out) -> Vec<MavMessage> {
+pub fn encode(out: &Out) -> Vec<MavMessage> {
     let one = |m| vec![m];
     match out {
         Out::Heartbeat { mode, armed, state } => {
@@ -369,12 +217,11 @@ pub fn outbound(out: &Out) -> Vec<MavMessage> {
             result,
             target,
         } => one(MavMessage::COMMAND_ACK(mav::COMMAND_ACK_DATA {
-            command: *cmd,
+            command: mav_cmd(*cmd),
             result: match result {
                 AckResult::Accepted => MavResult::MAV_RESULT_ACCEPTED,
                 AckResult::Denied => MavResult::MAV_RESULT_DENIED,
                 AckResult::Unsupported => MavResult::MAV_RESULT_UNSUPPORTED,
-                AckResult::Failed => MavResult::MAV_RESULT_FAILED,
             },
             progress: 0,
             result_param2: 0,
@@ -416,8 +263,8 @@ pub fn outbound(out: &Out) -> Vec<MavMessage> {
                 ..Default::default()
             }))
         }
-        Out::Mission { target, msg } => one(mission_wire::outbound(msg, *target)),
-        Out::MissionCurrent(p) => one(mission_wire::mission_current(p)),
+        Out::Mission { target, msg } => one(mission::outbound(msg, *target)),
+        Out::MissionCurrent(p) => one(mission::mission_current(p)),
         Out::ItemReached { seq } => one(MavMessage::MISSION_ITEM_REACHED(
             mav::MISSION_ITEM_REACHED_DATA { seq: *seq },
         )),

@@ -1,0 +1,138 @@
+//! MAVLink at the wire: messages to and from the daemon's own types
+//! ([`super::io`], [`super::commands`], the mission crate's protocol types). The core
+//! never sees a MAVLink type; the I/O edge (`run.rs`, `links.rs`) reads and writes the
+//! frames.
+//!
+//! * [`inbound`]: ODOMETRY into a [`super::io::Measurement`], ground-station messages
+//!   into a [`super::io::GcsInput`] (command parameters checked for their encoding);
+//! * [`outbound`]: an [`super::io::Actuation`] into HIL_ACTUATOR_CONTROLS, an
+//!   [`super::io::Out`] into its messages;
+//! * [`mission`]: the MISSION_* and GPS origin messages, both ways;
+//! * here: the id of each message a ground station can name (MAV_CMD_REQUEST_MESSAGE,
+//!   MAV_CMD_SET_MESSAGE_INTERVAL), taken from rust-mavlink.
+
+use mavlink::MessageData;
+use mavlink::dialects::common as mav;
+
+use super::commands::Message;
+use super::telemetry::Stream;
+
+pub mod inbound;
+pub mod mission;
+pub mod outbound;
+
+/// The MAVLink message id of `m`.
+pub fn message_id(m: Message) -> u32 {
+    match m {
+        Message::Stream(s) => match s {
+            Stream::Heartbeat => mav::HEARTBEAT_DATA::ID,
+            Stream::SysStatus => mav::SYS_STATUS_DATA::ID,
+            Stream::Attitude => mav::ATTITUDE_DATA::ID,
+            Stream::LocalPosition => mav::LOCAL_POSITION_NED_DATA::ID,
+            Stream::ServoOutput => mav::SERVO_OUTPUT_RAW_DATA::ID,
+            Stream::VfrHud => mav::VFR_HUD_DATA::ID,
+            Stream::PositionTarget => mav::POSITION_TARGET_LOCAL_NED_DATA::ID,
+            Stream::Named => mav::NAMED_VALUE_FLOAT_DATA::ID,
+            Stream::MissionCurrent => mav::MISSION_CURRENT_DATA::ID,
+        },
+        Message::Version => mav::AUTOPILOT_VERSION_DATA::ID,
+        Message::Origin => mav::GPS_GLOBAL_ORIGIN_DATA::ID,
+    }
+}
+
+/// The message with MAVLink id `id`, if the daemon sends it.
+pub fn message(id: u32) -> Option<Message> {
+    Stream::ALL
+        .into_iter()
+        .map(Message::Stream)
+        .chain([Message::Version, Message::Origin])
+        .find(|m| message_id(*m) == id)
+}
+
+#[cfg(test)]
+mod tests {
+    use mavlink::Message as _;
+
+    use super::super::io::{Out, Progress, SystemState};
+    use super::super::modes::FlightMode;
+    use super::super::telemetry::Stream;
+    use super::*;
+
+    /// What a message of each kind looks like as an output.
+    fn sample(m: Message) -> Out {
+        match m {
+            Message::Stream(s) => match s {
+                Stream::Heartbeat => Out::Heartbeat {
+                    mode: FlightMode::Manual,
+                    armed: false,
+                    state: SystemState::Standby,
+                },
+                Stream::SysStatus => Out::SysStatus {
+                    sensor_ok: true,
+                    motors_ok: true,
+                    load: 0,
+                },
+                Stream::Attitude => Out::Attitude {
+                    t_ms: 0,
+                    yaw: 0.0,
+                    yaw_rate: 0.0,
+                },
+                Stream::LocalPosition => Out::LocalPosition {
+                    t_ms: 0,
+                    pos: [0.0; 3],
+                    vel: [0.0; 3],
+                },
+                Stream::ServoOutput => Out::ServoOutput {
+                    t_us: 0,
+                    commands: [0.0; 6],
+                },
+                Stream::VfrHud => Out::VfrHud {
+                    speed: 0.0,
+                    depth: 0.0,
+                    climb: 0.0,
+                    yaw: 0.0,
+                    throttle: 0,
+                },
+                Stream::PositionTarget => Out::PositionTarget {
+                    t_ms: 0,
+                    reference: guidance::Reference::default(),
+                },
+                Stream::Named => Out::Named {
+                    t_ms: 0,
+                    name: "X",
+                    value: 0.0,
+                },
+                Stream::MissionCurrent => Out::MissionCurrent(Progress {
+                    seq: 0,
+                    total: 0,
+                    state: None,
+                    flying: false,
+                    mission_id: 0,
+                }),
+            },
+            Message::Version => Out::AutopilotVersion { system_id: 1 },
+            Message::Origin => Out::Origin {
+                origin: ::mission::Origin { lat: 0.0, lon: 0.0 },
+                t_us: 0,
+            },
+        }
+    }
+
+    #[test]
+    fn each_message_is_named_by_the_id_it_goes_out_with() {
+        for m in Stream::ALL
+            .into_iter()
+            .map(Message::Stream)
+            .chain([Message::Version, Message::Origin])
+        {
+            let sent = outbound::encode(&sample(m));
+            assert_eq!(sent[0].message_id(), message_id(m), "{m:?}");
+            assert_eq!(message(message_id(m)), Some(m));
+        }
+        assert_eq!(
+            message(mav::NAMED_VALUE_FLOAT_DATA::ID),
+            Some(Message::Stream(Stream::Named))
+        );
+        assert_eq!(message(mav::COMMAND_LONG_DATA::ID), None);
+    }
+}
