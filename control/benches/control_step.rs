@@ -1,13 +1,14 @@
-//! One control step of FADSC+FAESO on four channels: fuzzy bandwidth and rho, observer
-//! update with the nominal model f(x_hat), control law, thruster allocation.
-//! Target (issue 2): median <= 1 us.
+//! One step of the control loop (`control::ControlLoop`) flying FADSC+FAESO on four
+//! channels: fuzzy bandwidth and rho, observer update with the nominal model f(x_hat),
+//! control law, thruster allocation; with the fault detector too; and one test of the
+//! detector alone. Target (issue 2): median <= 1 us for the step without the detector.
 
 use std::hint::black_box;
 use std::path::PathBuf;
 
-use control::alloc::Allocator;
+use control::control_loop::{Detection, Manual};
 use control::fdi::{Detector, FdiConfig};
-use control::{Controller, ControllersFile};
+use control::{ControlLoop, ControllersFile};
 use criterion::{Criterion, criterion_group, criterion_main};
 use guidance::{PaperTrajectory, ReferenceSource};
 use model::{FrameConfig, Vector4, VehicleConfig, load_toml};
@@ -33,24 +34,26 @@ fn bench(c: &mut Criterion) {
             .unwrap()
             .validate()
             .unwrap();
-        let alloc = Allocator::new(&frame);
         for name in ["FADSC+FAESO", "ASTSMC"] {
             let spec = specs.iter().find(|s| s.name == name).unwrap();
-            let mut ctrl = Controller::new(spec, vehicle);
+            // No detector: observer, law and allocation.
+            let mut lp = ControlLoop::new(spec, vehicle, &frame, None);
+            let manual = Manual::default();
             let traj = PaperTrajectory;
             let h = 1e-3;
             let mut k = 0u64;
-            ctrl.step(&Vector4::zeros(), &traj.sample(0.0), h).unwrap();
+            lp.step(0.0, &Vector4::zeros(), &traj.sample(0.0), h, &manual)
+                .unwrap();
             group.bench_function(format!("{name} + allocation ({frame_name} frame)"), |b| {
                 b.iter(|| {
                     k += 1;
                     let t = (k % 100_000) as f64 * h;
                     let r = traj.sample(t);
                     let y = r.pos * 0.98 + Vector4::repeat(1e-3);
-                    let out = ctrl.step(black_box(&y), black_box(&r), h).unwrap();
-                    let a = alloc.allocate(&out.body);
-                    ctrl.applied(&a.achieved);
-                    black_box(a.thrust)
+                    let step = lp
+                        .step(t, black_box(&y), black_box(&r), h, &manual)
+                        .unwrap();
+                    black_box(step.thrust)
                 })
             });
         }
@@ -63,10 +66,16 @@ fn bench(c: &mut Criterion) {
         .unwrap();
     let fdi: FdiConfig =
         toml::from_str(&std::fs::read_to_string(config("fdi.toml")).unwrap()).unwrap();
-    let alloc = Allocator::new(&frame);
     let spec = specs.iter().find(|s| s.name == "FADSC+FAESO").unwrap();
-    let mut ctrl = Controller::new(spec, vehicle);
-    let mut det = Detector::new(fdi, &frame, vehicle);
+    // The allocation assumes every thruster healthy: the measurement here is not the
+    // vehicle's response to the thrusts, so a declaration must not change the work
+    // measured.
+    let detection = Detection {
+        enabled: true,
+        reallocate: false,
+    };
+    let mut lp = ControlLoop::new(spec, vehicle, &frame, Some((fdi, detection)));
+    let manual = Manual::default();
     let traj = PaperTrajectory;
     let h = 1e-3;
     let mut k = 0u64;
@@ -78,12 +87,10 @@ fn bench(c: &mut Criterion) {
                 let t = k as f64 * h;
                 let r = traj.sample(t % 100.0);
                 let y = r.pos * 0.98 + Vector4::repeat(1e-3);
-                let out = ctrl.step(black_box(&y), black_box(&r), h).unwrap();
-                det.step(t, &y, h);
-                let a = alloc.allocate(&out.body);
-                ctrl.applied(&a.achieved);
-                det.applied(&a.thrust);
-                black_box(a.thrust)
+                let step = lp
+                    .step(t, black_box(&y), black_box(&r), h, &manual)
+                    .unwrap();
+                black_box(step.thrust)
             })
         },
     );

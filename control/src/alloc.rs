@@ -3,14 +3,16 @@
 //! The geometry (effectiveness matrix `B`) comes from the frame file (`model::Frame`);
 //! this module only holds the algorithm, as PX4's control_allocator does.
 //!
-//! Algorithm: weighted pseudo-inverse `f = W^-1 B^T (B W^-1 B^T)^-1 tau`, with
-//! saturation handled by redistribution (the "redistributed pseudo-inverse"): thrusters
-//! that exceed a limit are clamped and frozen, the rest of the wrench is allocated again
-//! over the free thrusters, until none exceeds or none is left. The wrench actually
-//! achieved, `B f`, is returned so the controller and observer know what was applied.
-//! A small Tikhonov term keeps the solve defined when the free thrusters no longer span
-//! every axis (e.g. both vertical thrusters saturated): that axis then gets what the
-//! frozen thrusters give, and the others are still allocated.
+//! Algorithm: weighted pseudo-inverse `f = W^-1 B^T (B W^-1 B^T)^-1 tau`, `W^-1` 1 for
+//! every thruster in use and 0 for one switched off (the minimum-norm thrusts over the
+//! thrusters left), with saturation handled by redistribution (the "redistributed
+//! pseudo-inverse"): thrusters that exceed a limit are clamped and frozen, the rest of
+//! the wrench is allocated again over the free thrusters, until none exceeds or none
+//! is left. The wrench actually achieved, `B f`, is returned so the controller and
+//! observer know what was applied. A small Tikhonov term keeps the solve defined when
+//! the free thrusters do not span every axis (e.g. both vertical thrusters saturated):
+//! that axis then gets what the frozen thrusters give, and the others are still
+//! allocated.
 
 use model::{DOF, Effectiveness, Frame, Matrix4, THRUSTERS, Vector4, Vector6};
 
@@ -28,62 +30,52 @@ pub struct Allocation {
 /// Weighted pseudo-inverse allocator with saturation redistribution.
 #[derive(Debug, Clone)]
 pub struct Allocator {
+    /// The frame's effectiveness matrix `B`: body wrench (N, N, N, N m) per N of each
+    /// thruster's thrust.
     nominal: Effectiveness,
-    b: Effectiveness,
-    e: Vector6,
-    w: Vector6,
-    w_inv: Vector6,
-    lo: Vector6,
-    hi: Vector6,
+    /// The matrix in use, `B diag(e)` (N, N, N, N m per N).
+    matrix: Effectiveness,
+    /// The effectiveness assumed for each thruster, `e` (0..1).
+    scale: Vector6,
+    /// The inverse weight `W^-1` of each thruster: 1 for a thruster in use, 0 for one
+    /// switched off (effectiveness 0), which is then never commanded.
+    inverse_weight: Vector6,
+    /// Each thruster's largest reverse thrust, negative (N).
+    min_thrust: Vector6,
+    /// Each thruster's largest forward thrust (N).
+    max_thrust: Vector6,
 }
 
 impl Allocator {
-    /// An allocator for `frame` with equal weights.
+    /// An allocator for `frame`, every thruster healthy and weighted equally.
     pub fn new(frame: &Frame) -> Self {
         Allocator {
             nominal: frame.effectiveness,
-            b: frame.effectiveness,
-            e: Vector6::repeat(1.0),
-            w: Vector6::repeat(1.0),
-            w_inv: Vector6::repeat(1.0),
-            lo: -frame.max_reverse,
-            hi: frame.max_forward,
+            matrix: frame.effectiveness,
+            scale: Vector6::repeat(1.0),
+            inverse_weight: Vector6::repeat(1.0),
+            min_thrust: -frame.max_reverse,
+            max_thrust: frame.max_forward,
         }
-    }
-
-    /// Sets the weight of each thruster (> 0; a larger weight makes it work less).
-    pub fn set_weights(&mut self, w: &Vector6) {
-        self.w = *w;
-        self.update_weights();
     }
 
     /// Allocates with thruster `k` delivering `e[k]` of its thrust (0..1, from fault
     /// estimation): the effectiveness matrix becomes `B diag(e)`, the achieved wrench
     /// is reported with it, and a thruster at 0 is left out (commanded 0).
     pub fn set_effectiveness(&mut self, e: &Vector6) {
-        self.e = e.map(|x| x.clamp(0.0, 1.0));
-        self.b = Effectiveness::from_fn(|r, c| self.nominal[(r, c)] * self.e[c]);
-        self.update_weights();
+        self.scale = e.map(|x| x.clamp(0.0, 1.0));
+        self.matrix = Effectiveness::from_fn(|r, c| self.nominal[(r, c)] * self.scale[c]);
+        self.inverse_weight = self.scale.map(|x| if x > 0.0 { 1.0 } else { 0.0 });
     }
 
     /// The effectiveness in use.
     pub fn effectiveness_scale(&self) -> &Vector6 {
-        &self.e
-    }
-
-    fn update_weights(&mut self) {
-        self.w_inv = Vector6::from_fn(|k, _| {
-            if self.w[k] > 0.0 && self.e[k] > 0.0 {
-                1.0 / self.w[k]
-            } else {
-                0.0
-            }
-        });
+        &self.scale
     }
 
     /// The effectiveness matrix in use (`B diag(e)`).
     pub fn effectiveness(&self) -> &Effectiveness {
-        &self.b
+        &self.matrix
     }
 
     /// Adds the thrust pattern `extra` (N, the fault detector's null-space probe) to
@@ -95,20 +87,20 @@ impl Allocator {
         for k in 0..THRUSTERS {
             let (f, p) = (a.thrust[k], extra[k]);
             if p > 0.0 {
-                s = s.min(((self.hi[k] - f) / p).max(0.0));
+                s = s.min(((self.max_thrust[k] - f) / p).max(0.0));
             } else if p < 0.0 {
-                s = s.min(((f - self.lo[k]) / -p).max(0.0));
+                s = s.min(((f - self.min_thrust[k]) / -p).max(0.0));
             }
         }
         if s <= 0.0 {
             return *a;
         }
         let thrust = (a.thrust + extra * s)
-            .zip_map(&self.lo, f64::max)
-            .zip_map(&self.hi, f64::min);
+            .zip_map(&self.min_thrust, f64::max)
+            .zip_map(&self.max_thrust, f64::min);
         Allocation {
             thrust,
-            achieved: self.b * thrust,
+            achieved: self.matrix * thrust,
             saturated: a.saturated,
         }
     }
@@ -116,14 +108,14 @@ impl Allocator {
     /// Allocates the body wrench `tau` (N, N m).
     #[inline]
     pub fn allocate(&self, tau: &Vector4) -> Allocation {
-        let mut free = self.w_inv;
+        let mut free = self.inverse_weight;
         let mut fixed = Vector6::zeros();
         let mut f = Vector6::zeros();
         for _ in 0..THRUSTERS {
-            let residual = tau - self.b * fixed;
+            let residual = tau - self.matrix * fixed;
             // B W_free^-1 B^T, with frozen thrusters weighted zero.
-            let bw = Effectiveness::from_fn(|r, c| self.b[(r, c)] * free[c]);
-            let mut a: Matrix4 = bw * self.b.transpose();
+            let bw = Effectiveness::from_fn(|r, c| self.matrix[(r, c)] * free[c]);
+            let mut a: Matrix4 = bw * self.matrix.transpose();
             let reg = 1e-12 * a.trace().max(1e-300);
             for i in 0..DOF {
                 a[(i, i)] += reg;
@@ -135,8 +127,8 @@ impl Allocator {
             f = fixed + bw.transpose() * lambda;
             let mut clamped_any = false;
             for k in 0..THRUSTERS {
-                if free[k] > 0.0 && (f[k] > self.hi[k] || f[k] < self.lo[k]) {
-                    fixed[k] = f[k].clamp(self.lo[k], self.hi[k]);
+                if free[k] > 0.0 && (f[k] > self.max_thrust[k] || f[k] < self.min_thrust[k]) {
+                    fixed[k] = f[k].clamp(self.min_thrust[k], self.max_thrust[k]);
                     free[k] = 0.0;
                     clamped_any = true;
                 }
@@ -147,14 +139,14 @@ impl Allocator {
         }
         let mut saturated = 0u8;
         for k in 0..THRUSTERS {
-            f[k] = f[k].clamp(self.lo[k], self.hi[k]);
-            if f[k] >= self.hi[k] || f[k] <= self.lo[k] {
+            f[k] = f[k].clamp(self.min_thrust[k], self.max_thrust[k]);
+            if f[k] >= self.max_thrust[k] || f[k] <= self.min_thrust[k] {
                 saturated |= 1 << k;
             }
         }
         Allocation {
             thrust: f,
-            achieved: self.b * f,
+            achieved: self.matrix * f,
             saturated,
         }
     }

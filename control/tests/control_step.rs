@@ -1,13 +1,15 @@
 //! The controller interface: every scheme of the paper runs through one type, refuses
-//! bad input without losing state, and allocates nothing per step.
+//! bad input without losing state, and the control loop around it (observer, law,
+//! fault detector, probe, allocation) allocates nothing per step.
 #![allow(unsafe_code)] // only for the counting allocator below
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::path::PathBuf;
 
-use control::alloc::Allocator;
-use control::{Controller, ControllersFile, StepError};
+use control::control_loop::{Detection, Manual};
+use control::fdi::FdiConfig;
+use control::{ControlLoop, Controller, ControllersFile, StepError};
 use guidance::{PaperTrajectory, Reference, ReferenceSource};
 use model::{FrameConfig, Vector4, VehicleConfig, load_toml};
 
@@ -72,7 +74,13 @@ fn controllers_file_holds_every_scheme_of_the_paper() {
     }
 }
 
-/// No scheme allocates on the heap in a control step, nor the allocation.
+fn fdi() -> FdiConfig {
+    toml::from_str(&std::fs::read_to_string(config("fdi.toml")).unwrap()).unwrap()
+}
+
+/// No scheme allocates on the heap in a step of the control loop: observer, law, the
+/// fault detector's tests (the run lasts past its warm-up), the allocation following
+/// its estimates.
 #[test]
 fn no_heap_allocation_in_a_step() {
     // The counter sees allocations at all (so this test can fail).
@@ -83,22 +91,32 @@ fn no_heap_allocation_in_a_step() {
         .unwrap()
         .validate()
         .unwrap();
-    let alloc = Allocator::new(&frame);
+    let fdi = fdi();
+    let detection = Detection {
+        enabled: true,
+        reallocate: true,
+    };
+    let manual = Manual::default();
     for spec in controllers() {
-        let mut c = Controller::new(&spec, vehicle());
+        let mut lp = ControlLoop::new(&spec, vehicle(), &frame, Some((fdi, detection)));
         let traj = PaperTrajectory;
         let h = 1e-3;
         // Warm up (first step initializes the observer).
-        c.step(&Vector4::zeros(), &traj.sample(0.0), h).unwrap();
+        lp.step(0.0, &Vector4::zeros(), &traj.sample(0.0), h, &manual)
+            .unwrap();
         let before = allocations();
-        for k in 1..2000 {
+        let steps = ((fdi.warmup + 2.0 * fdi.window) / h) as usize + 500;
+        for k in 1..steps {
             let t = k as f64 * h;
             let y = traj.sample(t).pos * 0.9;
-            let out = c.step(&y, &traj.sample(t), h).unwrap();
-            let a = alloc.allocate(&out.body);
-            c.applied(&a.achieved);
+            lp.step(t, &y, &traj.sample(t), h, &manual).unwrap();
         }
         let after = allocations();
+        assert!(
+            lp.detector().unwrap().last_test().statistic > 0.0,
+            "{}: the detector never tested",
+            spec.name
+        );
         assert_eq!(
             after,
             before,

@@ -13,13 +13,13 @@ impl Detector {
             self.resolving_until = f64::NEG_INFINITY;
             self.update_probe();
         }
-        let h = self.cfg.sample_period;
-        let n = self.n;
+        let h = self.config.sample_period;
+        let n = self.window_len;
         let glr::Evaluation {
-            stat,
+            statistic: stat,
             change,
             onset,
-            ms,
+            projected_variance: ms,
             external,
             share,
         } = self.evaluate();
@@ -31,20 +31,20 @@ impl Detector {
             .filter(|j| group & (1 << j) == 0)
             .map(|j| stat[j])
             .fold(0.0, f64::max);
-        let onset_t = self.t[self.at(onset[best])];
-        self.last = Test {
+        let onset_t = self.sample_times[self.at(onset[best])];
+        self.last_test = Test {
             statistic: stat[best],
             thruster: best,
             change: change[best],
             onset: onset_t,
             runner_up,
-            residual: self.r[self.at(n - 1)],
+            residual: self.residuals[self.at(n - 1)],
             scale: self.residual_scale().into(),
             noise_scale: self.noise_scale().into(),
         };
         let significant =
-            stat[best] >= self.cfg.threshold && change[best].abs() >= self.cfg.min_change;
-        if external && stat[best] < self.cfg.threshold {
+            stat[best] >= self.config.threshold && change[best].abs() >= self.config.min_change;
+        if external && stat[best] < self.config.threshold {
             // An external change (no thruster's column explains it): nothing to declare,
             // nothing to learn the residual scale from, and the window starts over as
             // after a declaration, so that the controller's reaction to the change
@@ -54,22 +54,22 @@ impl Detector {
         }
         if !significant {
             // Learn the residual scale from healthy-looking windows only.
-            let a = if self.cfg.sigma_time > 0.0 {
-                (self.cfg.sample_period / self.cfg.sigma_time).min(1.0)
+            let a = if self.config.sigma_time > 0.0 {
+                (self.config.sample_period / self.config.sigma_time).min(1.0)
             } else {
                 1.0
             };
-            let first = self.scale == Vector4::zeros();
+            let first = self.learned_variance == Vector4::zeros();
             for c in 0..DOF {
-                self.scale[c] = if first {
+                self.learned_variance[c] = if first {
                     ms[c]
                 } else {
-                    self.scale[c] + a * (ms[c] - self.scale[c])
+                    self.learned_variance[c] + a * (ms[c] - self.learned_variance[c])
                 };
             }
             // A confirmed change whose evidence faded is declared as it last stood.
-            if let Some(p) = self.pending.take() {
-                if p.count >= self.cfg.confirm {
+            if let Some(p) = self.pending_change.take() {
+                if p.count >= self.config.confirm {
                     self.declare(t, &p);
                     return;
                 }
@@ -77,22 +77,23 @@ impl Detector {
             self.take_share(t, share);
             return;
         }
-        let close =
-            |s: f64| s > stat[best] - self.cfg.separation && s >= self.cfg.ambiguity * stat[best];
+        let close = |s: f64| {
+            s > stat[best] - self.config.separation && s >= self.config.ambiguity * stat[best]
+        };
         // Within a group of parallel columns the thrusters differ only by their signals.
         // Believed alike (the same commands), they are changed together, the loss shared
         // equally. Believed unlike (a member switched off, or one of them changed
         // alone), the best one, unless another explains the residual about as well:
         // then the one already believed faultier (a fault grows where it is).
         let in_use = bits(group)
-            .filter(|&j| self.e_hat[j] > 0.0)
+            .filter(|&j| self.belief[j] > 0.0)
             .fold(0u8, |m, j| m | (1 << j));
-        let alike = bits(in_use).all(|j| self.e_hat[j] == self.e_hat[best]);
+        let alike = bits(in_use).all(|j| self.belief[j] == self.belief[best]);
         let near = bits(in_use)
             .filter(|&j| j == best || close(stat[j]))
             .fold(0u8, |m, j| m | (1 << j));
         let faultiest = bits(near)
-            .min_by(|&i, &j| self.e_hat[i].total_cmp(&self.e_hat[j]))
+            .min_by(|&i, &j| self.belief[i].total_cmp(&self.belief[j]))
             .unwrap_or(best);
         let (best, set) = if alike {
             (best, in_use)
@@ -101,7 +102,7 @@ impl Detector {
         } else {
             (best, 1 << best)
         };
-        let onset_t = self.t[self.at(onset[best])];
+        let onset_t = self.sample_times[self.at(onset[best])];
         let ambiguous = close(runner_up);
         let mask = if ambiguous {
             (0..THRUSTERS)
@@ -120,16 +121,16 @@ impl Detector {
             statistic: stat[best],
             count: 1,
         };
-        if let Some(p) = &self.pending {
+        if let Some(p) = &self.pending_change {
             if (p.change < 0.0) == (c.change < 0.0) && (c.onset - p.onset).abs() <= 3.0 * h {
                 c.count = p.count + 1;
             }
         }
-        self.pending = Some(c);
-        // Declared once confirmed and the onset is as old as a test allows: the estimate
+        self.pending_change = Some(c);
+        // Declared when confirmed and the onset is as old as a test allows: the estimate
         // then rests on the longest stretch after it.
-        if c.count >= self.cfg.confirm && t - c.onset >= self.cfg.max_lag - 1.5 * h {
-            self.pending = None;
+        if c.count >= self.config.confirm && t - c.onset >= self.config.max_lag - 1.5 * h {
+            self.pending_change = None;
             self.declare(t, &c);
         }
     }
@@ -138,15 +139,21 @@ impl Detector {
 /// A significant test result waiting for confirmation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Candidate {
+    /// The thruster that explains the residual best (0-based).
     pub(super) thruster: usize,
     /// The thrusters whose effectiveness changes: the best one, or its group when
-    /// they cannot be told apart.
+    /// they cannot be told apart (bit mask).
     pub(super) set: u8,
-    /// The thrusters reported.
+    /// The thrusters reported (bit mask): `set`, with the rivals when ambiguous.
     pub(super) mask: u8,
+    /// Another thruster explains the residual about as well: nothing will change.
     pub(super) ambiguous: bool,
+    /// The effectiveness change of `thruster` (fraction of full thrust).
     pub(super) change: f64,
+    /// The estimated onset (s).
     pub(super) onset: f64,
+    /// The GLR statistic (dimensionless).
     pub(super) statistic: f64,
+    /// Successive significant tests that agreed on the sign and onset.
     pub(super) count: usize,
 }

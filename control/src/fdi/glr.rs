@@ -9,12 +9,18 @@ use model::{DOF, THRUSTERS, Vector4};
 use super::{Detector, MAX_SAMPLES};
 
 /// Per thruster: the largest statistic over the onsets, its change and onset index;
-/// and per channel the variance along a change's time course (`projected_scale`).
+/// and per channel the variance along a change's time course (`projected_variance`).
 pub(super) struct Evaluation {
-    pub stat: [f64; THRUSTERS],
+    /// Per thruster, the largest GLR statistic over the onsets (dimensionless; 0 when
+    /// not tested or not consistent with its column).
+    pub statistic: [f64; THRUSTERS],
+    /// Per thruster, the effectiveness change at that onset (fraction of full thrust).
     pub change: [f64; THRUSTERS],
+    /// Per thruster, that onset (window sample, 0 = oldest).
     pub onset: [usize; THRUSTERS],
-    pub ms: Vector4,
+    /// Per channel, what the residual off its background shows along a change's time
+    /// course (N^2, N^2, N^2, (N m)^2): the variance the test is calibrated with.
+    pub projected_variance: Vector4,
     /// A significant change was seen that a thruster's column does not explain (and
     /// that thruster's statistic was cleared): an external change.
     pub external: bool,
@@ -23,7 +29,7 @@ pub(super) struct Evaluation {
 }
 
 impl Detector {
-    /// `x` (the newest `n` samples) less its projection on the polynomial background
+    /// `x` (the newest `window_len` samples) less its projection on the polynomial background
     /// and on channel `c`'s model-error regressor `g`.
     pub(super) fn without_background(
         &self,
@@ -31,17 +37,21 @@ impl Detector {
         g: &[[f64; DOF]; MAX_SAMPLES],
         c: usize,
     ) -> [f64; MAX_SAMPLES] {
-        let n = self.n;
+        let n = self.window_len;
         let mut p = [0.0; 5];
         for j in 0..n {
             for m in 0..4 {
-                p[m] += self.q[j][m] * x[j];
+                p[m] += self.background_basis[j][m] * x[j];
             }
             p[4] += g[j][c] * x[j];
         }
         let mut v = [0.0; MAX_SAMPLES];
         for j in 0..n {
-            v[j] = x[j] - (0..4).map(|m| self.q[j][m] * p[m]).sum::<f64>() - g[j][c] * p[4];
+            v[j] = x[j]
+                - (0..4)
+                    .map(|m| self.background_basis[j][m] * p[m])
+                    .sum::<f64>()
+                - g[j][c] * p[4];
         }
         v
     }
@@ -61,11 +71,11 @@ impl Detector {
         let mut qu = [0.0; 4];
         let mut gu = [0.0; DOF];
         let mut nc = [0.0; DOF];
-        for j in j0..self.n {
+        for j in j0..self.window_len {
             let y = filter.push(input(j), a);
             uu += y * y;
             for m in 0..4 {
-                qu[m] += self.q[j][m] * y;
+                qu[m] += self.background_basis[j][m] * y;
             }
             for c in 0..DOF {
                 gu[c] += g[j][c] * y;
@@ -74,8 +84,8 @@ impl Detector {
         }
         let left = uu - qu.iter().map(|x| x * x).sum::<f64>();
         Fit {
-            left: std::array::from_fn(|c| left - gu[c] * gu[c]),
-            dot: nc,
+            energy_left: std::array::from_fn(|c| left - gu[c] * gu[c]),
+            residual_product: nc,
         }
     }
 
@@ -83,8 +93,11 @@ impl Detector {
     /// free direction).
     fn free_statistic(&self, fit: &Fit) -> f64 {
         (0..DOF)
-            .filter(|&c| fit.left[c] > 1e-12)
-            .map(|c| self.weight[c] * fit.dot[c] * fit.dot[c] / fit.left[c])
+            .filter(|&c| fit.energy_left[c] > 1e-12)
+            .map(|c| {
+                self.channel_weight[c] * fit.residual_product[c] * fit.residual_product[c]
+                    / fit.energy_left[c]
+            })
             .sum()
     }
 
@@ -109,7 +122,7 @@ impl Detector {
     /// middle and last onsets, averaged. Its mean over healthy windows is the variance
     /// that calibrates the statistic, whatever the residual's spectrum (for white
     /// noise it is the per-sample variance; the observer's noise is not white).
-    fn projected_scale(
+    fn projected_variance(
         &self,
         rt: &[[f64; DOF]; MAX_SAMPLES],
         g: &[[f64; DOF]; MAX_SAMPLES],
@@ -121,42 +134,47 @@ impl Detector {
         for j0 in [first, (first + last) / 2, last] {
             let fit = self.fit(rt, g, j0, a, |_| 1.0);
             for c in 0..DOF {
-                if fit.left[c] > 1e-12 {
-                    v[c] += fit.dot[c] * fit.dot[c] / fit.left[c] / 3.0;
+                if fit.energy_left[c] > 1e-12 {
+                    v[c] += fit.residual_product[c] * fit.residual_product[c]
+                        / fit.energy_left[c]
+                        / 3.0;
                 }
             }
         }
         v
     }
 
-    /// Evaluates the window (the newest `n` samples).
+    /// Evaluates the window (the newest `window_len` samples).
     pub(super) fn evaluate(&mut self) -> Evaluation {
-        let n = self.n;
-        let h = self.cfg.sample_period;
-        let a = (-self.cfg.observer_bandwidth * h).exp();
-        // Per channel, the background: a quadratic in time, and the applied wrench seen
-        // through the observer (a model error, a wrong mass above all, shows as a
-        // residual proportional to it, abrupt when the command is). `g[j][c]` is the
-        // latter made orthonormal to the quadratic (zero when it adds nothing).
+        let n = self.window_len;
+        let h = self.config.sample_period;
+        let a = (-self.config.observer_bandwidth * h).exp();
+        // Per channel, the background: a polynomial in time (`degree`), and the applied
+        // wrench seen through the observer (a model error, a wrong mass above all, shows
+        // as a residual proportional to it, abrupt when the command is). `g[j][c]` is
+        // the latter made orthonormal to the polynomial (zero when it adds nothing).
         let mut g = [[0.0; DOF]; MAX_SAMPLES];
         for c in 0..DOF {
-            let mut filter = Filter3::steady(self.w[self.at(0)][c]);
+            let mut filter = Filter3::steady(self.told_wrenches[self.at(0)][c]);
             for (j, gj) in g.iter_mut().enumerate().take(n) {
-                gj[c] = filter.push(self.w[self.at(j)][c], a);
+                gj[c] = filter.push(self.told_wrenches[self.at(j)][c], a);
             }
             let mut p = [0.0; 4];
             for (j, gj) in g.iter().enumerate().take(n) {
                 for (m, pm) in p.iter_mut().enumerate() {
-                    *pm += self.q[j][m] * gj[c];
+                    *pm += self.background_basis[j][m] * gj[c];
                 }
             }
             let mut norm = 0.0;
             for (j, gj) in g.iter_mut().enumerate().take(n) {
-                gj[c] -= (0..4).map(|m| self.q[j][m] * p[m]).sum::<f64>();
+                gj[c] -= (0..4)
+                    .map(|m| self.background_basis[j][m] * p[m])
+                    .sum::<f64>();
                 norm += gj[c] * gj[c];
             }
-            let scale = self.cfg.sigma[c].max(1e-9);
-            let keep = self.cfg.model_error_term && norm.sqrt() > 1e-3 * scale * (n as f64).sqrt();
+            let scale = self.config.sigma[c].max(1e-9);
+            let keep =
+                self.config.model_error_term && norm.sqrt() > 1e-3 * scale * (n as f64).sqrt();
             for gj in g.iter_mut().take(n) {
                 gj[c] = if keep { gj[c] / norm.sqrt() } else { 0.0 };
             }
@@ -166,7 +184,7 @@ impl Detector {
         for (j, row) in rc.iter_mut().enumerate().take(n) {
             let i = self.at(j);
             for c in 0..DOF {
-                row[c] = self.r[i][c] - self.kn[i][c];
+                row[c] = self.residuals[i][c] - self.known_residuals[i][c];
             }
         }
         // Residual without its background.
@@ -182,12 +200,12 @@ impl Detector {
             for (j, row) in rt.iter_mut().enumerate().take(n) {
                 row[c] = v[j];
             }
-            let floor =
-                (self.cfg.sigma[c] * self.cfg.sigma[c]).max(self.cfg.noise_margin * noise[c]);
-            self.weight[c] = 1.0 / self.scale[c].max(floor);
+            let floor = (self.config.sigma[c] * self.config.sigma[c])
+                .max(self.config.noise_margin * noise[c]);
+            self.channel_weight[c] = 1.0 / self.learned_variance[c].max(floor);
         }
         let (first, last) = self.onsets();
-        let ms = self.projected_scale(&rt, &g, first, last, a);
+        let ms = self.projected_variance(&rt, &g, first, last, a);
         let mut stat = [0.0f64; THRUSTERS];
         let mut change = [0.0f64; THRUSTERS];
         let mut onset = [0usize; THRUSTERS];
@@ -196,21 +214,25 @@ impl Detector {
         let mut column = [(0.0f64, Fit::default()); THRUSTERS];
         for k in 0..THRUSTERS {
             let beta: f64 = (0..DOF)
-                .map(|c| self.weight[c] * self.b[(c, k)].powi(2))
+                .map(|c| self.channel_weight[c] * self.effectiveness_matrix[(c, k)].powi(2))
                 .sum();
             // A group with a shared loss still to sort out is the share test's.
-            if beta <= 0.0 || self.e_hat[k] == 0.0 || self.unresolved(k) {
+            if beta <= 0.0 || self.belief[k] == 0.0 || self.unresolved(k) {
                 continue;
             }
             // A thruster believed healthy cannot get better: only losses are tested.
-            let healthy = self.e_hat[k] >= 1.0;
+            let healthy = self.belief[k] >= 1.0;
             for j0 in first..=last {
-                let fit = self.fit(&rt, &g, j0, a, |j| self.f[self.at(j)][k]);
+                let fit = self.fit(&rt, &g, j0, a, |j| self.thrusts[self.at(j)][k]);
                 // The change along the column (`num / den`).
                 let (mut num, mut den) = (0.0, 0.0);
                 for c in 0..DOF {
-                    num += self.weight[c] * self.b[(c, k)] * fit.dot[c];
-                    den += self.weight[c] * self.b[(c, k)].powi(2) * fit.left[c];
+                    num += self.channel_weight[c]
+                        * self.effectiveness_matrix[(c, k)]
+                        * fit.residual_product[c];
+                    den += self.channel_weight[c]
+                        * self.effectiveness_matrix[(c, k)].powi(2)
+                        * fit.energy_left[c];
                 }
                 if den <= 1e-12 {
                     continue;
@@ -222,7 +244,7 @@ impl Detector {
                 if healthy && num > 0.0 {
                     continue;
                 }
-                let e_new = self.e_hat[k] + num / den;
+                let e_new = self.belief[k] + num / den;
                 if !(-0.25..=1.25).contains(&e_new) {
                     // Not a physical effectiveness: a regressor too small to judge by.
                     continue;
@@ -239,12 +261,12 @@ impl Detector {
         // a step) would (Cauchy-Schwarz: never better): not that thruster. Fitted only
         // when a statistic passes the threshold.
         let mut external = false;
-        if self.cfg.consistency > 0.0 && stat.iter().any(|&s| s >= self.cfg.threshold) {
+        if self.config.consistency > 0.0 && stat.iter().any(|&s| s >= self.config.threshold) {
             let step = self.step_statistic(&rt, &g, first, last, a);
             for k in 0..THRUSTERS {
                 let alternative = self.free_statistic(&column[k].1).max(step);
-                if stat[k] >= self.cfg.threshold
-                    && column[k].0 < self.cfg.consistency * alternative - self.cfg.threshold
+                if stat[k] >= self.config.threshold
+                    && column[k].0 < self.config.consistency * alternative - self.config.threshold
                 {
                     external = true;
                     stat[k] = 0.0;
@@ -253,10 +275,10 @@ impl Detector {
             }
         }
         Evaluation {
-            stat,
+            statistic: stat,
             change,
             onset,
-            ms,
+            projected_variance: ms,
             external,
             share: self.share_test(&rt, &g),
         }
@@ -267,8 +289,12 @@ impl Detector {
 /// product with the residual.
 #[derive(Debug, Clone, Copy, Default)]
 struct Fit {
-    left: [f64; DOF],
-    dot: [f64; DOF],
+    /// Per channel, the time course's energy `u' u` left after the background is
+    /// projected out (the time course's unit squared: 1 for a step, N^2 for a thrust).
+    energy_left: [f64; DOF],
+    /// Per channel, its product with the residual off its background, `u' r` (the
+    /// time course's unit times the channel's: N or N m for a step).
+    residual_product: [f64; DOF],
 }
 
 /// The observer's response to a disturbance, `w^3 / (s + w)^3`, as three first-order
@@ -277,16 +303,18 @@ struct Fit {
 /// per stage, 18 % of the response at 4 Hz (30 rad/s, 5 ms), this one 0.6 %.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub(super) struct Filter3 {
-    y: [f64; 3],
-    u: [f64; 3],
+    /// Each stage's last output (the input's unit).
+    outputs: [f64; 3],
+    /// Each stage's last input (the input's unit).
+    inputs: [f64; 3],
 }
 
 impl Filter3 {
     /// At rest at `v`.
     pub fn steady(v: f64) -> Self {
         Filter3 {
-            y: [v; 3],
-            u: [v; 3],
+            outputs: [v; 3],
+            inputs: [v; 3],
         }
     }
 
@@ -294,8 +322,8 @@ impl Filter3 {
     /// sum of the inputs).
     pub fn add_scaled(&mut self, other: &Filter3, s: f64) {
         for i in 0..3 {
-            self.y[i] += s * other.y[i];
-            self.u[i] += s * other.u[i];
+            self.outputs[i] += s * other.outputs[i];
+            self.inputs[i] += s * other.inputs[i];
         }
     }
 
@@ -304,9 +332,9 @@ impl Filter3 {
     pub fn push(&mut self, v: f64, a: f64) -> f64 {
         let mut x = v;
         for i in 0..3 {
-            let y = a * self.y[i] + (1.0 - a) * 0.5 * (x + self.u[i]);
-            self.u[i] = x;
-            self.y[i] = y;
+            let y = a * self.outputs[i] + (1.0 - a) * 0.5 * (x + self.inputs[i]);
+            self.inputs[i] = x;
+            self.outputs[i] = y;
             x = y;
         }
         x

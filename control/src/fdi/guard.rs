@@ -29,26 +29,27 @@ impl Detector {
     /// Whether declaring `c` at `t` (s), which would set the beliefs to `e_new`, passes
     /// the guard (see the module header).
     pub(super) fn consistent(&self, t: f64, c: &Candidate, e_new: &Vector6) -> bool {
-        let lowers = (0..THRUSTERS).any(|k| e_new[k] < self.e_hat[k]);
+        let lowers = (0..THRUSTERS).any(|k| e_new[k] < self.belief[k]);
         if !lowers {
             return true;
         }
         if let Some((at, mask)) = self.last_loss {
-            if t - at < self.cfg.cascade_time && c.set & !mask != 0 {
+            if t - at < self.config.cascade_time && c.set & !mask != 0 {
                 return false;
             }
         }
         // Span: the Gram matrix of the rows scaled to unit norm on the full frame.
         let row_norm = Vector4::from_fn(|r, _| {
             (0..THRUSTERS)
-                .map(|k| self.b[(r, k)].powi(2))
+                .map(|k| self.effectiveness_matrix[(r, k)].powi(2))
                 .sum::<f64>()
                 .sqrt()
                 .max(1e-12)
         });
         let mut gram = Matrix4::zeros();
         for k in 0..THRUSTERS {
-            let col = Vector4::from_fn(|r, _| self.b[(r, k)] * e_new[k] / row_norm[r]);
+            let col =
+                Vector4::from_fn(|r, _| self.effectiveness_matrix[(r, k)] * e_new[k] / row_norm[r]);
             gram += col * col.transpose();
         }
         let eig = gram.symmetric_eigenvalues();
@@ -58,20 +59,20 @@ impl Detector {
         if !(hi > 0.0 && lo > 1e-6 * hi) {
             return false;
         }
-        if self.e_hat.iter().all(|e| *e >= 1.0) {
+        if self.belief.iter().all(|e| *e >= 1.0) {
             return true;
         }
         // The recent mean wrench, with the beliefs before the change.
         let mut mean = Vector4::zeros();
-        for j in 0..self.n {
-            let f = Vector6::from_fn(|k, _| self.f[self.at(j)][k] * self.e_hat[k]);
-            mean += self.b * f;
+        for j in 0..self.window_len {
+            let f = Vector6::from_fn(|k, _| self.thrusts[self.at(j)][k] * self.belief[k]);
+            mean += self.effectiveness_matrix * f;
         }
-        mean /= self.n as f64;
-        let mut alloc = self.alloc.clone();
+        mean /= self.window_len as f64;
+        let mut alloc = self.allocator.clone();
         alloc.set_effectiveness(e_new);
         let got = alloc.allocate(&mean).achieved;
-        (0..DOF).all(|i| (got[i] - mean[i]).abs() <= 0.05 * mean[i].abs() + self.cfg.sigma[i])
+        (0..DOF).all(|i| (got[i] - mean[i]).abs() <= 0.05 * mean[i].abs() + self.config.sigma[i])
     }
 
     /// Reports `c` at `t` (s) as the detector's fault: nothing changes, the window
@@ -82,7 +83,7 @@ impl Detector {
         let d = Diagnosis {
             kind: Kind::Inconsistent,
             thrusters: c.mask,
-            effectiveness: (self.e_hat[c.thruster] + c.change).clamp(0.0, 1.0),
+            effectiveness: (self.belief[c.thruster] + c.change).clamp(0.0, 1.0),
             onset: c.onset,
             at: t,
             statistic: c.statistic,
@@ -97,7 +98,7 @@ impl Detector {
     pub(super) fn note_loss(&mut self, t: f64, set: u8) {
         let keep = self
             .last_loss
-            .filter(|(at, _)| t - at < self.cfg.cascade_time)
+            .filter(|(at, _)| t - at < self.config.cascade_time)
             .map_or(0, |(_, m)| m);
         self.last_loss = Some((t, keep | set));
     }

@@ -26,22 +26,22 @@ impl Detector {
         onset: f64,
         out: &mut [f64; MAX_SAMPLES],
     ) -> Filter3 {
-        let h = self.cfg.sample_period;
-        let a = (-self.cfg.observer_bandwidth * h).exp();
-        let len = self.len.min(MAX_SAMPLES);
-        let ring = |j: usize| (self.head + MAX_SAMPLES - len + j) % MAX_SAMPLES;
+        let h = self.config.sample_period;
+        let a = (-self.config.observer_bandwidth * h).exp();
+        let len = self.buffered.min(MAX_SAMPLES);
+        let ring = |j: usize| (self.next_slot + MAX_SAMPLES - len + j) % MAX_SAMPLES;
         *out = [0.0; MAX_SAMPLES];
-        if len == 0 || onset < self.t[ring(0)] - 0.5 * h {
+        if len == 0 || onset < self.sample_times[ring(0)] - 0.5 * h {
             for j in 0..len {
-                out[ring(j)] = self.fl[ring(j)][k];
+                out[ring(j)] = self.filtered_thrusts[ring(j)][k];
             }
-            return self.filtered[k];
+            return self.thrust_filter[k];
         }
         let mut filter = Filter3::default();
         for j in 0..len {
             let i = ring(j);
-            if self.t[i] >= onset - 0.5 * h {
-                out[i] = filter.push(self.f[i][k], a);
+            if self.sample_times[i] >= onset - 0.5 * h {
+                out[i] = filter.push(self.thrusts[i][k], a);
             }
         }
         filter
@@ -50,7 +50,7 @@ impl Detector {
     /// Thruster `k`'s effectiveness changed by `de` at `onset` (s): the known-fault
     /// part of the residual is rebuilt from the onset on, as the observer saw it.
     pub(super) fn known_change(&mut self, k: usize, de: f64, onset: f64) {
-        self.onset_of[k] = onset;
+        self.belief_onset[k] = onset;
         if de == 0.0 {
             return;
         }
@@ -58,10 +58,10 @@ impl Detector {
         let state = self.onset_response(k, onset, &mut u);
         for i in 0..MAX_SAMPLES {
             for c in 0..DOF {
-                self.kn[i][c] += de * self.b[(c, k)] * u[i];
+                self.known_residuals[i][c] += de * self.effectiveness_matrix[(c, k)] * u[i];
             }
         }
-        self.known[k].add_scaled(&state, de);
+        self.known_fault_filter[k].add_scaled(&state, de);
     }
 
     /// Declares the confirmed change `c` at `t` (s): the beliefs change (shared within
@@ -72,7 +72,7 @@ impl Detector {
         let mut d = Diagnosis {
             kind: Kind::Ambiguous,
             thrusters: c.mask,
-            effectiveness: (self.e_hat[best] + c.change).clamp(0.0, 1.0),
+            effectiveness: (self.belief[best] + c.change).clamp(0.0, 1.0),
             onset: c.onset,
             at: t,
             statistic: c.statistic,
@@ -80,12 +80,12 @@ impl Detector {
         if !c.ambiguous {
             // Shared equally within a group of identical columns.
             let share = c.change / f64::from(group.count_ones());
-            let mut e_new = self.e_hat;
+            let mut e_new = self.belief;
             for k in bits(group) {
-                let mut e = (self.e_hat[k] + share).clamp(0.0, 1.0);
-                if e < self.cfg.dead_below {
+                let mut e = (self.belief[k] + share).clamp(0.0, 1.0);
+                if e < self.config.dead_below {
                     e = 0.0;
-                } else if share > 0.0 && e > 1.0 - self.cfg.min_change {
+                } else if share > 0.0 && e > 1.0 - self.config.min_change {
                     e = 1.0;
                 }
                 e_new[k] = e;
@@ -98,14 +98,14 @@ impl Detector {
                 self.note_loss(t, group);
             }
             for k in bits(group) {
-                self.known_change(k, e_new[k] - self.e_hat[k], c.onset);
-                self.e_hat[k] = e_new[k];
+                self.known_change(k, e_new[k] - self.belief[k], c.onset);
+                self.belief[k] = e_new[k];
             }
             if group.count_ones() > 1 {
-                self.resolving_until = t + self.cfg.resolve_time;
+                self.resolving_until = t + self.config.resolve_time;
             }
             self.update_probe();
-            let e = self.e_hat[best];
+            let e = self.belief[best];
             d.kind = match (share < 0.0, e) {
                 (true, 0.0) => Kind::Dead,
                 (false, 1.0) => Kind::Recovered,
@@ -123,11 +123,11 @@ impl Detector {
         if self.events.len() < self.events.capacity() {
             self.events.push_back(d);
         }
-        self.pending = None;
+        self.pending_change = None;
         self.test_after = if d.kind == Kind::Dead {
-            d.at + self.cfg.settle
+            d.at + self.config.settle
         } else {
-            d.at + self.cfg.settle - self.cfg.window
+            d.at + self.config.settle - self.config.window
         };
     }
 }

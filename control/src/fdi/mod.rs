@@ -27,16 +27,17 @@
 //! per channel `c` (x, y, z, psi): a background of a polynomial `P_c` (degree
 //! `degree`: the external disturbance, smooth over a fraction of a second) and of the
 //! wrench the observer was told, `w_c`, through it (a model error proportional to the
-//! command, a wrong mass above all, scales the told wrench, known faults or not), plus a change `de_k` of the effectiveness of
-//! thruster `k` at `t0`, seen through the observer's filter `F_w` (three first-order
-//! stages with a trapezoidal input, within 1 % of the continuous filter up to 4 Hz at
-//! the 5 ms test period; the plain recursion was 5 % off at 1 Hz). With channel weights
+//! command, a wrong mass above all, scales the told wrench, known faults or not), plus
+//! a change `de_k` of the effectiveness of thruster `k` at `t0`, seen through the
+//! observer's filter `F_w` (three first-order stages with a trapezoidal input: within
+//! 1 % of the continuous filter up to 4 Hz at the 5 ms test period, where the plain
+//! recursion is 5 % off at 1 Hz already; see `glr::Filter3`). With channel weights
 //! `1 / sigma_c^2` (sigma the larger of the configured floor and the RMS the background
 //! left in recent healthy windows), the least-squares `de_k` and the generalized
 //! likelihood ratio `S_k` (twice the log-likelihood ratio: the weighted energy the
 //! fault explains beyond the background) have closed forms. A change is declared when
 //! the best `S` exceeds `threshold` with `|de| >= min_change` on `confirm` agreeing
-//! tests, once its onset is `max_lag` old (the estimate then rests on the longest
+//! tests, when its onset is `max_lag` old (the estimate then rests on the longest
 //! stretch after it).
 //!
 //! # The noise of the measurement
@@ -76,9 +77,10 @@
 //! column. They form a group, computed from the geometry at start; a fault there is
 //! reported as the group ("thruster 5 or 6") and its loss shared equally between them,
 //! which is exact for the wrench and for the capacity when their columns and limits are
-//! equal; once a member is switched off, the others are tested alone. Beyond the static groups, when another thruster explains the residual almost
-//! as well (`S_j > S_best - separation` and `S_j >= ambiguity S_best`), the detector
-//! reports the ambiguous set and changes nothing. A thruster that is switched off
+//! equal; when a member is switched off, the others are tested alone. Beyond the
+//! static groups, when another thruster explains the residual almost as well
+//! (`S_j > S_best - separation` and `S_j >= ambiguity S_best`), the detector reports
+//! the ambiguous set and changes nothing. A thruster that is switched off
 //! (dead, removed from the allocation) is never commanded again, so its recovery
 //! cannot be observed: `reset` restores it.
 //!
@@ -142,43 +144,99 @@ pub struct Test {
 }
 
 /// The detector.
+///
+/// The window is a ring of `MAX_SAMPLES` slots, one per test sample
+/// (`sample_period` apart); the newest is at `next_slot - 1`, and a test reads the
+/// newest `window_len` of them (see `Detector::at`).
 #[derive(Debug, Clone)]
 pub struct Detector {
-    cfg: FdiConfig,
-    b: Effectiveness,
-    lag: Vector6,
+    /// The settings.
+    config: FdiConfig,
+    /// The frame's nominal effectiveness matrix `B`: body wrench (N, N, N, N m) per N
+    /// of each thruster's thrust.
+    effectiveness_matrix: Effectiveness,
+    /// Each thruster's time constant, command to thrust (s; 0 = none).
+    time_constant: Vector6,
+    /// Per thruster, the thrusters whose columns are parallel to its own (bit mask,
+    /// itself included): they cannot be told apart.
     groups: [u8; THRUSTERS],
-    weight: Vector4,
-    scale: Vector4,
+    /// The test's weight per channel, `1 / variance` of the residual scale in use
+    /// (1/N^2, 1/N^2, 1/N^2, 1/(N m)^2).
+    channel_weight: Vector4,
+    /// The residual variance along a change's time course learned from healthy
+    /// windows (N^2, N^2, N^2, (N m)^2; zero until the first).
+    learned_variance: Vector4,
+    /// The nominal model the diagnostic observer runs on.
     vehicle: Vehicle,
+    /// The diagnostic observer (ESO of fixed bandwidth, told the healthy wrench).
     observer: Observer,
+    /// The measurement noise, estimated online.
     noise: noise::Noise,
-    alloc: crate::alloc::Allocator,
+    /// An allocator for the guard's check that the thrusters left can hold station.
+    allocator: crate::alloc::Allocator,
+    /// The last loss declared or refused: when (s) and the thrusters it named, with
+    /// those of the losses within `cascade_time` before it (bit mask).
     last_loss: Option<(f64, u8)>,
-    thrust: Vector6,
-    lagged: Vector6,
-    known: [Filter3; THRUSTERS],
-    filtered: [Filter3; THRUSTERS],
-    e_hat: Vector6,
-    onset_of: [f64; THRUSTERS],
+    /// The thrusts commanded after the last step (N); they act until the next
+    /// measurement.
+    commanded_thrust: Vector6,
+    /// The thrusts produced, the commands through each thruster's lag (N).
+    lagged_thrust: Vector6,
+    /// Per thruster, the state of `F_w[(e_hat - 1) f]` (N), each change of the belief
+    /// from its onset on: times the thruster's column, what its known fault puts in
+    /// the residual.
+    known_fault_filter: [Filter3; THRUSTERS],
+    /// Per thruster, the state of `F_w[f]`, the thrust through the observer's filter
+    /// since start (N).
+    thrust_filter: [Filter3; THRUSTERS],
+    /// The effectiveness believed for each thruster (`e_hat` in the equations; 0..1,
+    /// 1 = healthy, 0 = switched off).
+    belief: Vector6,
+    /// The estimated onset of the last change of each thruster's belief (s; -inf =
+    /// none).
+    belief_onset: [f64; THRUSTERS],
+    /// The null-space probe in use.
     probe: Probe,
-    share_pending: Option<share::Share>,
+    /// The share test's result waiting for confirmation.
+    pending_share: Option<share::Share>,
+    /// Vehicle time of the last measurement (s).
     now: f64,
+    /// Until when (s) the share test sorts out a group's loss (-inf = no group).
     resolving_until: f64,
-    n: usize,
-    len: usize,
-    head: usize,
-    r: [[f64; DOF]; MAX_SAMPLES],
-    w: [[f64; DOF]; MAX_SAMPLES],
-    f: [[f64; THRUSTERS]; MAX_SAMPLES],
-    kn: [[f64; DOF]; MAX_SAMPLES],
-    fl: [[f64; THRUSTERS]; MAX_SAMPLES],
-    t: [f64; MAX_SAMPLES],
-    q: [[f64; 4]; MAX_SAMPLES],
+    /// Samples in a test's window.
+    window_len: usize,
+    /// Samples in the ring so far (up to `MAX_SAMPLES`).
+    buffered: usize,
+    /// The ring slot the next sample goes to.
+    next_slot: usize,
+    /// Ring: the diagnostic observer's disturbance estimate as a body wrench, the
+    /// known faults still in it (N, N, N, N m).
+    residuals: [[f64; DOF]; MAX_SAMPLES],
+    /// Ring: the wrench the observer was told, `B f` with the lagged thrusts
+    /// (N, N, N, N m).
+    told_wrenches: [[f64; DOF]; MAX_SAMPLES],
+    /// Ring: the lagged thrust of each thruster (N).
+    thrusts: [[f64; THRUSTERS]; MAX_SAMPLES],
+    /// Ring: what the known faults put in the residual, `B F_w[(e_hat - 1) f]`
+    /// (N, N, N, N m).
+    known_residuals: [[f64; DOF]; MAX_SAMPLES],
+    /// Ring: each thruster's thrust through the observer's filter, `F_w[f]` (N).
+    filtered_thrusts: [[f64; THRUSTERS]; MAX_SAMPLES],
+    /// Ring: the vehicle time of each sample (s).
+    sample_times: [f64; MAX_SAMPLES],
+    /// The polynomial background over the window: column `m` the orthonormal
+    /// polynomial of degree `m` at each window sample (0 = oldest; dimensionless,
+    /// columns beyond `degree` zero). Indexed by window sample, not by ring slot.
+    background_basis: [[f64; 4]; MAX_SAMPLES],
+    /// When the next sample is due (s; -inf = start over).
     next_sample: f64,
+    /// No test before this plus `window` (s): after start, arming, a declaration.
     test_after: f64,
-    pending: Option<Candidate>,
-    last: Test,
+    /// The significant change waiting for confirmation.
+    pending_change: Option<Candidate>,
+    /// The last test's best explanation.
+    last_test: Test,
+    /// Declarations not yet polled (allocated once, at most 16).
     events: VecDeque<Diagnosis>,
 }
 
@@ -204,56 +262,56 @@ impl Detector {
                 .fold(0u8, |m, j| m | (1 << j))
         });
         let mut det = Detector {
-            cfg,
-            b,
-            lag: frame.time_constant,
+            config: cfg,
+            effectiveness_matrix: b,
+            time_constant: frame.time_constant,
             groups,
-            weight,
-            scale: Vector4::zeros(),
+            channel_weight: weight,
+            learned_variance: Vector4::zeros(),
             vehicle,
             observer: Observer::new(vehicle, Bandwidth::Fixed(cfg.observer_bandwidth)),
             noise: noise::Noise::new(),
-            alloc: crate::alloc::Allocator::new(frame),
+            allocator: crate::alloc::Allocator::new(frame),
             last_loss: None,
-            thrust: Vector6::zeros(),
-            lagged: Vector6::zeros(),
-            known: [Filter3::default(); THRUSTERS],
-            filtered: [Filter3::default(); THRUSTERS],
-            e_hat: Vector6::repeat(1.0),
-            onset_of: [f64::NEG_INFINITY; THRUSTERS],
+            commanded_thrust: Vector6::zeros(),
+            lagged_thrust: Vector6::zeros(),
+            known_fault_filter: [Filter3::default(); THRUSTERS],
+            thrust_filter: [Filter3::default(); THRUSTERS],
+            belief: Vector6::repeat(1.0),
+            belief_onset: [f64::NEG_INFINITY; THRUSTERS],
             probe: Probe::new(&b, &Vector6::zeros(), 0.0, 1.0),
-            share_pending: None,
+            pending_share: None,
             now: f64::NEG_INFINITY,
             resolving_until: f64::NEG_INFINITY,
-            n,
-            len: 0,
-            head: 0,
-            r: [[0.0; DOF]; MAX_SAMPLES],
-            w: [[0.0; DOF]; MAX_SAMPLES],
-            f: [[0.0; THRUSTERS]; MAX_SAMPLES],
-            kn: [[0.0; DOF]; MAX_SAMPLES],
-            fl: [[0.0; THRUSTERS]; MAX_SAMPLES],
-            t: [0.0; MAX_SAMPLES],
-            q: [[0.0; 4]; MAX_SAMPLES],
+            window_len: n,
+            buffered: 0,
+            next_slot: 0,
+            residuals: [[0.0; DOF]; MAX_SAMPLES],
+            told_wrenches: [[0.0; DOF]; MAX_SAMPLES],
+            thrusts: [[0.0; THRUSTERS]; MAX_SAMPLES],
+            known_residuals: [[0.0; DOF]; MAX_SAMPLES],
+            filtered_thrusts: [[0.0; THRUSTERS]; MAX_SAMPLES],
+            sample_times: [0.0; MAX_SAMPLES],
+            background_basis: [[0.0; 4]; MAX_SAMPLES],
             next_sample: f64::NEG_INFINITY,
             test_after: f64::NEG_INFINITY,
-            pending: None,
-            last: Test::default(),
+            pending_change: None,
+            last_test: Test::default(),
             events: VecDeque::with_capacity(16),
         };
-        det.q = basis(n, cfg.degree);
+        det.background_basis = basis(n, cfg.degree);
         det.update_probe();
         det
     }
 
     /// Changes the statistic that declares a change.
     pub fn set_threshold(&mut self, threshold: f64) {
-        self.cfg.threshold = threshold;
+        self.config.threshold = threshold;
     }
 
     /// The settings.
     pub fn config(&self) -> &FdiConfig {
-        &self.cfg
+        &self.config
     }
 
     /// Thrusters that cannot be told apart from thruster `k` (bit mask).
@@ -263,12 +321,12 @@ impl Detector {
 
     /// The effectiveness believed for each thruster (0..1).
     pub fn effectiveness(&self) -> &Vector6 {
-        &self.e_hat
+        &self.belief
     }
 
     /// The last test's best explanation.
     pub fn last_test(&self) -> &Test {
-        &self.last
+        &self.last_test
     }
 
     /// Back to all healthy (an operator's reset), the observer and the window kept:
@@ -276,9 +334,9 @@ impl Detector {
     /// through the observer's filter), so a fault still there shows again as a new
     /// one.
     pub fn reset(&mut self) {
-        self.e_hat = Vector6::repeat(1.0);
-        self.pending = None;
-        self.share_pending = None;
+        self.belief = Vector6::repeat(1.0);
+        self.pending_change = None;
+        self.pending_share = None;
         self.last_loss = None;
         self.update_probe();
     }
@@ -288,14 +346,14 @@ impl Detector {
     pub fn restart(&mut self, t: f64) {
         self.next_sample = t;
         self.restart_window(t);
-        self.test_after = t + self.cfg.warmup;
+        self.test_after = t + self.config.warmup;
     }
 
     fn restart_window(&mut self, t: f64) {
-        self.len = 0;
-        self.pending = None;
-        self.share_pending = None;
-        self.test_after = t + self.cfg.settle;
+        self.buffered = 0;
+        self.pending_change = None;
+        self.pending_share = None;
+        self.test_after = t + self.config.settle;
     }
 
     /// The next declared change.
@@ -306,7 +364,7 @@ impl Detector {
     /// Reports the thrusts commanded after the last step (N); they act until the next
     /// measurement.
     pub fn applied(&mut self, thrust: &Vector6) {
-        self.thrust = *thrust;
+        self.commanded_thrust = *thrust;
     }
 
     /// Takes in the measurement `y` (m, rad) at vehicle time `t` (s), `dt` (s) after
@@ -320,38 +378,38 @@ impl Detector {
         // The thrust the thrusters produced over the last `dt` (commanded after the
         // previous measurement) follows the command with their lag.
         for k in 0..THRUSTERS {
-            let tc = self.lag[k];
+            let tc = self.time_constant[k];
             let a = if tc > 0.0 {
                 1.0 - (-dt / tc).exp()
             } else {
                 1.0
             };
-            self.lagged[k] += a * (self.thrust[k] - self.lagged[k]);
+            self.lagged_thrust[k] += a * (self.commanded_thrust[k] - self.lagged_thrust[k]);
         }
         let psi = self.observer.estimate().pos[3];
-        let body = self.b * self.lagged;
+        let body = self.effectiveness_matrix * self.lagged_thrust;
         let earth = model::body_to_earth(psi, &body);
         let u = self.vehicle.earth_accel_of_force(psi, &earth);
         self.observer.update(y, &u, dt);
-        self.noise.push(y, dt, self.cfg.noise_time);
+        self.noise.push(y, dt, self.config.noise_time);
         let (first, last) = self.onsets();
         self.noise.update_gain(
-            self.cfg.observer_bandwidth,
+            self.config.observer_bandwidth,
             dt,
-            self.cfg.sample_period,
-            self.n,
-            &self.q,
+            self.config.sample_period,
+            self.window_len,
+            &self.background_basis,
             first,
             last,
         );
         if t < self.next_sample {
             return;
         }
-        if self.next_sample == f64::NEG_INFINITY || t - self.next_sample > self.cfg.window {
+        if self.next_sample == f64::NEG_INFINITY || t - self.next_sample > self.config.window {
             // First sample or a gap: start over.
             self.restart(t);
         }
-        self.next_sample += self.cfg.sample_period;
+        self.next_sample += self.config.sample_period;
         let est = self.observer.estimate();
         let earth = self
             .vehicle
@@ -360,40 +418,40 @@ impl Detector {
         // The wrench the observer was told (healthy thrusters): a model error, a wrong
         // mass above all, scales what the observer is told, so this is its regressor,
         // known faults or not.
-        let told = self.b * self.lagged;
-        let i = self.head;
+        let told = self.effectiveness_matrix * self.lagged_thrust;
+        let i = self.next_slot;
         for c in 0..DOF {
-            self.r[i][c] = body[c];
-            self.w[i][c] = told[c];
+            self.residuals[i][c] = body[c];
+            self.told_wrenches[i][c] = told[c];
         }
         // What the known faults put in the residual, `B F_w[(e_hat(t) - 1) f]`, each
         // change of `e_hat` from its estimated onset on (see `declare`).
-        let a = (-self.cfg.observer_bandwidth * self.cfg.sample_period).exp();
-        self.kn[i] = [0.0; DOF];
+        let a = (-self.config.observer_bandwidth * self.config.sample_period).exp();
+        self.known_residuals[i] = [0.0; DOF];
         for k in 0..THRUSTERS {
-            let v = self.lagged[k];
-            let s = self.known[k].push((self.e_hat[k] - 1.0) * v, a);
-            self.f[i][k] = v;
-            self.fl[i][k] = self.filtered[k].push(v, a);
+            let v = self.lagged_thrust[k];
+            let s = self.known_fault_filter[k].push((self.belief[k] - 1.0) * v, a);
+            self.thrusts[i][k] = v;
+            self.filtered_thrusts[i][k] = self.thrust_filter[k].push(v, a);
             for c in 0..DOF {
-                self.kn[i][c] += self.b[(c, k)] * s;
+                self.known_residuals[i][c] += self.effectiveness_matrix[(c, k)] * s;
             }
         }
-        self.t[i] = t;
-        self.head = (i + 1) % MAX_SAMPLES;
-        self.len = (self.len + 1).min(MAX_SAMPLES);
-        if self.len >= self.n && t >= self.test_after + self.cfg.window {
+        self.sample_times[i] = t;
+        self.next_slot = (i + 1) % MAX_SAMPLES;
+        self.buffered = (self.buffered + 1).min(MAX_SAMPLES);
+        if self.buffered >= self.window_len && t >= self.test_after + self.config.window {
             self.test(t);
         }
     }
 
     /// The onset candidates, as window samples (0 = oldest).
     fn onsets(&self) -> (usize, usize) {
-        let h = self.cfg.sample_period;
-        let n = self.n;
+        let h = self.config.sample_period;
+        let n = self.window_len;
         (
-            n.saturating_sub((self.cfg.max_lag / h).round() as usize + 1),
-            n.saturating_sub((self.cfg.min_lag / h).round() as usize + 1),
+            n.saturating_sub((self.config.max_lag / h).round() as usize + 1),
+            n.saturating_sub((self.config.min_lag / h).round() as usize + 1),
         )
     }
 
@@ -405,7 +463,7 @@ impl Detector {
     /// The residual scale of the last test per channel (N, N, N, N m): the larger of
     /// the floor (configured, or from the measured noise) and the learned scale.
     pub fn residual_scale(&self) -> Vector4 {
-        self.weight
+        self.channel_weight
             .map(|w| if w > 0.0 { w.recip().sqrt() } else { 0.0 })
     }
 
@@ -417,8 +475,8 @@ impl Detector {
             .map(f64::sqrt)
     }
 
-    /// Window sample `j` (0 = oldest) of the last `n`.
+    /// The ring slot of window sample `j` (0 = oldest) of the last `window_len`.
     fn at(&self, j: usize) -> usize {
-        (self.head + MAX_SAMPLES - self.n + j) % MAX_SAMPLES
+        (self.next_slot + MAX_SAMPLES - self.window_len + j) % MAX_SAMPLES
     }
 }

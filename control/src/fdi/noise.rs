@@ -49,11 +49,15 @@ const MAX_IMPULSE: usize = 4096;
 /// The online estimate of the measurement noise.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Noise {
-    last: [Vector4; 3],
-    seen: usize,
-    mean_abs: Vector4,
+    /// The last three measurements, newest first (m, m, m, rad).
+    last_poses: [Vector4; 3],
+    /// Measurements taken in so far, counted up to 4.
+    samples_seen: usize,
+    /// Per channel, the exponential average of `|d3|`, the third difference's size
+    /// (m, m, m, rad).
+    mean_abs_third_difference: Vector4,
     /// The observer step `gain` was computed for (s); 0 = not yet.
-    dt: f64,
+    gain_step: f64,
     /// Variance of the residual's noise as the test sees it, per unit measurement
     /// variance ((m/s^2)^2 per m^2), see the module header.
     gain: f64,
@@ -67,10 +71,10 @@ fn abs_per_sigma() -> f64 {
 impl Noise {
     pub(super) fn new() -> Self {
         Noise {
-            last: [Vector4::zeros(); 3],
-            seen: 0,
-            mean_abs: Vector4::zeros(),
-            dt: 0.0,
+            last_poses: [Vector4::zeros(); 3],
+            samples_seen: 0,
+            mean_abs_third_difference: Vector4::zeros(),
+            gain_step: 0.0,
             gain: 0.0,
         }
     }
@@ -78,8 +82,8 @@ impl Noise {
     /// Takes in the measurement `y` (m, rad), `dt` (s) after the previous one, with
     /// averaging time `time` (s).
     pub(super) fn push(&mut self, y: &Vector4, dt: f64, time: f64) {
-        if self.seen >= 3 {
-            let [a, b, c] = self.last;
+        if self.samples_seen >= 3 {
+            let [a, b, c] = self.last_poses;
             let mut d3 = y - a * 3.0 + b * 3.0 - c;
             // Yaw: from the wrapped first differences.
             let (d1, d2, d0) = (
@@ -91,21 +95,21 @@ impl Noise {
             let k = (dt / time.max(dt)).min(1.0);
             for i in 0..DOF {
                 let v = d3[i].abs();
-                self.mean_abs[i] = if self.seen == 3 {
+                self.mean_abs_third_difference[i] = if self.samples_seen == 3 {
                     v
                 } else {
-                    let v = v.min(4.0 * self.mean_abs[i].max(1e-15));
-                    self.mean_abs[i] + k * (v - self.mean_abs[i])
+                    let v = v.min(4.0 * self.mean_abs_third_difference[i].max(1e-15));
+                    self.mean_abs_third_difference[i] + k * (v - self.mean_abs_third_difference[i])
                 };
             }
         }
-        self.last = [*y, self.last[0], self.last[1]];
-        self.seen = (self.seen + 1).min(4);
+        self.last_poses = [*y, self.last_poses[0], self.last_poses[1]];
+        self.samples_seen = (self.samples_seen + 1).min(4);
     }
 
     /// The noise standard deviation per channel (m, rad).
     pub(super) fn sigma(&self) -> Vector4 {
-        self.mean_abs / abs_per_sigma()
+        self.mean_abs_third_difference / abs_per_sigma()
     }
 
     /// The variance factor `gain` for observer bandwidth `w` (rad/s) and step `dt` (s),
@@ -122,10 +126,10 @@ impl Noise {
         first: usize,
         last: usize,
     ) {
-        if dt <= 0.0 || (self.dt > 0.0 && (dt / self.dt - 1.0).abs() <= 0.01) {
+        if dt <= 0.0 || (self.gain_step > 0.0 && (dt / self.gain_step - 1.0).abs() <= 0.01) {
             return;
         }
-        self.dt = dt;
+        self.gain_step = dt;
         self.gain = gain(w, dt, period, n, q, first, last);
     }
 

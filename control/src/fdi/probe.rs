@@ -19,9 +19,12 @@ use model::{Effectiveness, Matrix4, THRUSTERS, Vector6};
 /// The probe of one set of thrusters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Probe {
-    sin: Vector6,
-    cos: Vector6,
-    omega: f64,
+    /// The thrust pattern multiplied by `sin wt` (N per thruster).
+    sin_pattern: Vector6,
+    /// The thrust pattern multiplied by `cos wt` (N per thruster).
+    cos_pattern: Vector6,
+    /// The probe's angular frequency `w` (rad/s).
+    angular_frequency: f64,
 }
 
 impl Probe {
@@ -30,9 +33,9 @@ impl Probe {
     /// space among them (or `amplitude` 0): no probe.
     pub fn new(b: &Effectiveness, probed: &Vector6, amplitude: f64, frequency: f64) -> Self {
         let off = Probe {
-            sin: Vector6::zeros(),
-            cos: Vector6::zeros(),
-            omega: TAU * frequency,
+            sin_pattern: Vector6::zeros(),
+            cos_pattern: Vector6::zeros(),
+            angular_frequency: TAU * frequency,
         };
         if amplitude <= 0.0 {
             return off;
@@ -82,34 +85,34 @@ impl Probe {
             .map(|k| sin[k].hypot(cos[k]))
             .fold(0.0, f64::max);
         Probe {
-            sin: sin * (amplitude / peak),
-            cos: cos * (amplitude / peak),
-            omega: TAU * frequency,
+            sin_pattern: sin * (amplitude / peak),
+            cos_pattern: cos * (amplitude / peak),
+            angular_frequency: TAU * frequency,
         }
     }
 
     /// The probe thrusts at time `t` (s), N.
     #[inline]
     pub fn at(&self, t: f64) -> Vector6 {
-        let (s, c) = (self.omega * t).sin_cos();
-        self.sin * s + self.cos * c
+        let (s, c) = (self.angular_frequency * t).sin_cos();
+        self.sin_pattern * s + self.cos_pattern * c
     }
 
     /// Peak thrust of thruster `k` (N).
     pub fn peak(&self, k: usize) -> f64 {
-        self.sin[k].hypot(self.cos[k])
+        self.sin_pattern[k].hypot(self.cos_pattern[k])
     }
 
     /// Whether the probe does anything.
     pub fn is_active(&self) -> bool {
-        self.sin != Vector6::zeros() || self.cos != Vector6::zeros()
+        self.sin_pattern != Vector6::zeros() || self.cos_pattern != Vector6::zeros()
     }
 }
 
 impl super::Detector {
     /// Changes the probe's peak thrust per thruster (N, 0 = off).
     pub fn set_probe_amplitude(&mut self, amplitude: f64) {
-        self.cfg.probe_amplitude = amplitude.max(0.0);
+        self.config.probe_amplitude = amplitude.max(0.0);
         self.update_probe();
     }
 
@@ -119,7 +122,7 @@ impl super::Detector {
     /// then passes for further changes.
     pub(super) fn update_probe(&mut self) {
         let probed = Vector6::from_fn(|k, _| {
-            let e = self.e_hat[k];
+            let e = self.belief[k];
             if e >= 1.0 || self.unresolved(k) {
                 1.0
             } else {
@@ -127,10 +130,10 @@ impl super::Detector {
             }
         });
         self.probe = Probe::new(
-            &self.b,
+            &self.effectiveness_matrix,
             &probed,
-            self.cfg.probe_amplitude,
-            self.cfg.probe_frequency,
+            self.config.probe_amplitude,
+            self.config.probe_frequency,
         );
     }
 

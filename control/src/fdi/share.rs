@@ -24,10 +24,10 @@ pub(super) struct Share {
     pub from: usize,
     /// ... and the one that gets it back.
     pub to: usize,
-    /// By how much (> 0).
+    /// By how much (> 0, fraction of full thrust).
     pub delta: f64,
-    /// Its statistic.
-    pub stat: f64,
+    /// Its GLR statistic (dimensionless).
+    pub statistic: f64,
     /// Tests in a row that agreed.
     pub count: usize,
 }
@@ -38,13 +38,13 @@ impl Detector {
     /// believed partly working (none switched off or back to health).
     pub(super) fn unresolved(&self, k: usize) -> bool {
         let g = self.groups[k];
-        self.cfg.probe_amplitude > 0.0
+        self.config.probe_amplitude > 0.0
             && g.count_ones() > 1
             && self.now < self.resolving_until
             && g & (1 << k) != 0
             && (0..THRUSTERS)
                 .filter(|j| g & (1 << j) != 0)
-                .all(|j| self.e_hat[j] > 0.0 && self.e_hat[j] < 1.0)
+                .all(|j| self.belief[j] > 0.0 && self.belief[j] < 1.0)
     }
 
     /// The share test over the window: `rt` is the residual without its background,
@@ -55,7 +55,7 @@ impl Detector {
         rt: &[[f64; DOF]; MAX_SAMPLES],
         g: &[[f64; DOF]; MAX_SAMPLES],
     ) -> Option<Share> {
-        let n = self.n;
+        let n = self.window_len;
         let mut best: Option<Share> = None;
         let mut ua = [0.0; MAX_SAMPLES];
         let mut ub = [0.0; MAX_SAMPLES];
@@ -67,8 +67,8 @@ impl Detector {
                 if self.groups[a] & (1 << b) == 0 {
                     continue;
                 }
-                let (ea, eb) = (self.e_hat[a], self.e_hat[b]);
-                let onset = self.onset_of[a].max(self.onset_of[b]);
+                let (ea, eb) = (self.belief[a], self.belief[b]);
+                let onset = self.belief_onset[a].max(self.belief_onset[b]);
                 self.onset_response(a, onset, &mut ua);
                 self.onset_response(b, onset, &mut ub);
                 // x_c = B_cb u_b - B_ca u_a without its background: d's regressor; with
@@ -77,19 +77,23 @@ impl Detector {
                 // per cent of a large thrust would swamp the probe's part).
                 let (mut sxx, mut sxm, mut smm, mut nx, mut nm) = (0.0, 0.0, 0.0, 0.0, 0.0);
                 for c in 0..DOF {
-                    if self.b[(c, a)] == 0.0 && self.b[(c, b)] == 0.0 {
+                    if self.effectiveness_matrix[(c, a)] == 0.0
+                        && self.effectiveness_matrix[(c, b)] == 0.0
+                    {
                         continue;
                     }
                     let mut x = [0.0; MAX_SAMPLES];
                     let mut m = [0.0; MAX_SAMPLES];
                     for j in 0..n {
                         let i = self.at(j);
-                        x[j] = self.b[(c, b)] * ub[i] - self.b[(c, a)] * ua[i];
-                        m[j] = self.b[(c, b)] * ub[i] + self.b[(c, a)] * ua[i];
+                        x[j] = self.effectiveness_matrix[(c, b)] * ub[i]
+                            - self.effectiveness_matrix[(c, a)] * ua[i];
+                        m[j] = self.effectiveness_matrix[(c, b)] * ub[i]
+                            + self.effectiveness_matrix[(c, a)] * ua[i];
                     }
                     let vx = self.without_background(&x, g, c);
                     let vm = self.without_background(&m, g, c);
-                    let w = self.weight[c];
+                    let w = self.channel_weight[c];
                     for j in 0..n {
                         sxx += w * vx[j] * vx[j];
                         sxm += w * vx[j] * vm[j];
@@ -111,12 +115,12 @@ impl Detector {
                 let d = (num / den).clamp((ea - 1.0).max(-eb), ea.min(1.0 - eb));
                 let (from, to, delta) = if d >= 0.0 { (a, b, d) } else { (b, a, -d) };
                 let stat = num * num / den;
-                if best.is_none_or(|s| stat > s.stat) {
+                if best.is_none_or(|s| stat > s.statistic) {
                     best = Some(Share {
                         from,
                         to,
                         delta,
-                        stat,
+                        statistic: stat,
                         count: 1,
                     });
                 }
@@ -128,34 +132,34 @@ impl Detector {
     /// Takes the share test's result `s` (None: no group to sort out) at `t` (s):
     /// moves the loss after `confirm` agreeing significant tests.
     pub(super) fn take_share(&mut self, t: f64, s: Option<Share>) {
-        let Some(mut s) =
-            s.filter(|s| s.stat >= self.cfg.threshold && 2.0 * s.delta >= self.cfg.min_change)
-        else {
-            self.share_pending = None;
+        let Some(mut s) = s.filter(|s| {
+            s.statistic >= self.config.threshold && 2.0 * s.delta >= self.config.min_change
+        }) else {
+            self.pending_share = None;
             return;
         };
-        if let Some(p) = self.share_pending {
+        if let Some(p) = self.pending_share {
             if p.from == s.from && p.to == s.to {
                 s.count = p.count + 1;
             }
         }
-        self.share_pending = Some(s);
-        if s.count < self.cfg.confirm {
+        self.pending_share = Some(s);
+        if s.count < self.config.confirm {
             return;
         }
-        self.share_pending = None;
-        let onset = self.onset_of[s.from].max(self.onset_of[s.to]);
-        let mut e_from = self.e_hat[s.from] - s.delta;
-        if e_from < self.cfg.dead_below {
+        self.pending_share = None;
+        let onset = self.belief_onset[s.from].max(self.belief_onset[s.to]);
+        let mut e_from = self.belief[s.from] - s.delta;
+        if e_from < self.config.dead_below {
             e_from = 0.0;
         }
         // The group's total is what its declaration measured: what `from` loses, `to`
         // gets (also when `from` is taken as dead).
-        let e_to = (self.e_hat[s.to] + self.e_hat[s.from] - e_from).min(1.0);
-        self.known_change(s.from, e_from - self.e_hat[s.from], onset);
-        self.known_change(s.to, e_to - self.e_hat[s.to], onset);
-        self.e_hat[s.from] = e_from;
-        self.e_hat[s.to] = e_to;
+        let e_to = (self.belief[s.to] + self.belief[s.from] - e_from).min(1.0);
+        self.known_change(s.from, e_from - self.belief[s.from], onset);
+        self.known_change(s.to, e_to - self.belief[s.to], onset);
+        self.belief[s.from] = e_from;
+        self.belief[s.to] = e_to;
         self.update_probe();
         let d = Diagnosis {
             kind: if e_from == 0.0 {
@@ -167,7 +171,7 @@ impl Detector {
             effectiveness: e_from,
             onset,
             at: t,
-            statistic: s.stat,
+            statistic: s.statistic,
         };
         self.emit(d);
     }

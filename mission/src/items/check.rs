@@ -1,0 +1,234 @@
+//! Where an item is, and whether the vehicle can fly it: the flat-earth projection
+//! of the global frames around the origin, the limits, and the checks at upload.
+
+use serde::{Deserialize, Serialize};
+
+use super::{Command, Frame, Item, MissionResult};
+
+/// Where latitude/longitude 0 of the flat-earth projection is.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Origin {
+    /// Latitude (deg).
+    pub lat: f64,
+    /// Longitude (deg).
+    pub lon: f64,
+}
+
+/// WGS-84 equatorial radius (m), for the flat-earth projection around the origin.
+const EARTH_RADIUS: f64 = 6_378_137.0;
+
+impl Origin {
+    /// North and east (m) of a latitude and longitude (deg), flat earth.
+    pub fn to_local(&self, lat: f64, lon: f64) -> (f64, f64) {
+        let north = (lat - self.lat).to_radians() * EARTH_RADIUS;
+        let east = (lon - self.lon).to_radians() * EARTH_RADIUS * self.lat.to_radians().cos();
+        (north, east)
+    }
+}
+
+/// Limits the mission is checked against.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Deepest allowed point (m, positive down).
+    pub max_depth: f64,
+    /// Largest north or east offset from the origin (m): a waypoint farther is a
+    /// mistake (a wrong origin, or a local position scaled as degrees).
+    pub max_distance: f64,
+    /// Origin of the global frames, if known.
+    pub origin: Option<Origin>,
+}
+
+impl Item {
+    /// The item's position in the local NED frame (m), for items that have one.
+    pub fn local_position(&self, origin: Option<Origin>) -> Option<[f64; 3]> {
+        match Frame::from_id(self.frame)? {
+            Frame::LocalNed => Some([
+                f64::from(self.x) * 1e-4,
+                f64::from(self.y) * 1e-4,
+                f64::from(self.z),
+            ]),
+            Frame::Mission => None,
+            _ => {
+                let (n, e) = origin?.to_local(f64::from(self.x) * 1e-7, f64::from(self.y) * 1e-7);
+                Some([n, e, -f64::from(self.z)])
+            }
+        }
+    }
+
+    /// Checks one item on its own; `count` is the size of the mission (for DO_JUMP).
+    pub fn check(&self, count: usize, limits: &Limits) -> Result<(), MissionResult> {
+        let Some(cmd) = self.kind() else {
+            return Err(MissionResult::Unsupported);
+        };
+        let Some(frame) = Frame::from_id(self.frame) else {
+            return Err(MissionResult::UnsupportedFrame);
+        };
+        let p = self.params;
+        let finite = |v: f32, e| if v.is_finite() { Ok(()) } else { Err(e) };
+        if cmd.has_position() {
+            if frame == Frame::Mission {
+                return Err(MissionResult::UnsupportedFrame);
+            }
+            if frame.is_global() && limits.origin.is_none() {
+                return Err(MissionResult::UnsupportedFrame);
+            }
+            finite(self.z, MissionResult::InvalidParam7)?;
+            if frame.is_global() && !(-90e7..=90e7).contains(&(self.x as f64)) {
+                return Err(MissionResult::InvalidParam5X);
+            }
+            if let Some(p) = self.local_position(limits.origin) {
+                if p[0].abs() > limits.max_distance {
+                    return Err(MissionResult::InvalidParam5X);
+                }
+                if p[1].abs() > limits.max_distance {
+                    return Err(MissionResult::InvalidParam6Y);
+                }
+            }
+            let depth = if frame == Frame::LocalNed {
+                f64::from(self.z)
+            } else {
+                -f64::from(self.z)
+            };
+            if !(0.0..=limits.max_depth).contains(&depth) {
+                return Err(MissionResult::InvalidParam7);
+            }
+        }
+        match cmd {
+            Command::Waypoint => {
+                finite(p[0], MissionResult::InvalidParam1)?;
+                if p[0] < 0.0 {
+                    return Err(MissionResult::InvalidParam1);
+                }
+                finite(p[1], MissionResult::InvalidParam2)?;
+                if p[1] < 0.0 {
+                    return Err(MissionResult::InvalidParam2);
+                }
+                // param4 NaN means "face along track".
+                if p[3].is_infinite() {
+                    return Err(MissionResult::InvalidParam4);
+                }
+            }
+            Command::LoiterTime | Command::Delay => {
+                finite(p[0], MissionResult::InvalidParam1)?;
+                if p[0] < 0.0 {
+                    return Err(MissionResult::InvalidParam1);
+                }
+            }
+            Command::ConditionYaw => finite(p[0], MissionResult::InvalidParam1)?,
+            Command::ChangeSpeed => {
+                finite(p[1], MissionResult::InvalidParam2)?;
+                if !(p[1] > 0.0 || p[1] == -1.0) {
+                    return Err(MissionResult::InvalidParam2);
+                }
+            }
+            Command::Jump => {
+                finite(p[0], MissionResult::InvalidParam1)?;
+                if p[0] < 0.0 || p[0] as usize >= count || p[0].fract() != 0.0 {
+                    return Err(MissionResult::InvalidParam1);
+                }
+                finite(p[1], MissionResult::InvalidParam2)?;
+                if p[1] < -1.0 || p[1].fract() != 0.0 {
+                    return Err(MissionResult::InvalidParam2);
+                }
+            }
+            Command::LoiterUnlim | Command::ReturnToLaunch | Command::Land => {}
+        }
+        Ok(())
+    }
+}
+
+/// Checks a whole mission (every item, and DO_JUMP targets that are not themselves).
+pub fn check_mission(items: &[Item], limits: &Limits) -> Result<(), (u16, MissionResult)> {
+    for (i, it) in items.iter().enumerate() {
+        it.check(items.len(), limits).map_err(|e| (i as u16, e))?;
+        if it.kind() == Some(Command::Jump) && it.params[0] as usize == i {
+            return Err((i as u16, MissionResult::InvalidParam1));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::items::wp;
+
+    const LIMITS: Limits = Limits {
+        max_depth: 50.0,
+        max_distance: 1000.0,
+        origin: Some(Origin {
+            lat: 43.0,
+            lon: 5.0,
+        }),
+    };
+
+    #[test]
+    fn validation_names_the_offending_field() {
+        assert_eq!(wp(1.0, 2.0, 3.0).check(1, &LIMITS), Ok(()));
+        assert_eq!(
+            wp(1.0, 2.0, 60.0).check(1, &LIMITS),
+            Err(MissionResult::InvalidParam7)
+        );
+        assert_eq!(
+            wp(1.0, 2.0, -0.5).check(1, &LIMITS),
+            Err(MissionResult::InvalidParam7),
+            "above the surface"
+        );
+        assert_eq!(
+            wp(1.0, 2.0, f32::NAN).check(1, &LIMITS),
+            Err(MissionResult::InvalidParam7)
+        );
+        let mut it = wp(0.0, 0.0, 1.0);
+        it.params[0] = f32::NAN;
+        assert_eq!(it.check(1, &LIMITS), Err(MissionResult::InvalidParam1));
+        it = wp(0.0, 0.0, 1.0);
+        it.frame = 8; // MAV_FRAME_BODY_NED
+        assert_eq!(it.check(1, &LIMITS), Err(MissionResult::UnsupportedFrame));
+        it.command = 22; // NAV_TAKEOFF
+        assert_eq!(it.check(1, &LIMITS), Err(MissionResult::Unsupported));
+        // Global frame: altitude -4 m is 4 m deep.
+        let g = Item {
+            frame: 6,
+            command: 16,
+            x: 430_000_900,
+            y: 50_001_000,
+            z: -4.0,
+            ..Default::default()
+        };
+        assert_eq!(g.check(1, &LIMITS), Ok(()));
+        let p = g.local_position(LIMITS.origin).unwrap();
+        assert!(
+            (p[0] - 10.02).abs() < 0.01 && (p[2] - 4.0).abs() < 1e-9,
+            "{p:?}"
+        );
+        assert_eq!(
+            g.check(
+                1,
+                &Limits {
+                    origin: None,
+                    ..LIMITS
+                }
+            ),
+            Err(MissionResult::UnsupportedFrame)
+        );
+        // DO_JUMP to itself or beyond the end.
+        let jump = |to: f32| Item {
+            frame: 2,
+            command: 177,
+            params: [to, 2.0, 0.0, 0.0],
+            ..Default::default()
+        };
+        assert_eq!(
+            check_mission(&[wp(0.0, 0.0, 1.0), jump(0.0)], &LIMITS),
+            Ok(())
+        );
+        assert_eq!(
+            check_mission(&[wp(0.0, 0.0, 1.0), jump(1.0)], &LIMITS),
+            Err((1, MissionResult::InvalidParam1))
+        );
+        assert_eq!(
+            check_mission(&[wp(0.0, 0.0, 1.0), jump(5.0)], &LIMITS),
+            Err((1, MissionResult::InvalidParam1))
+        );
+    }
+}
