@@ -8,7 +8,7 @@
 //! of seconds, and the outer loop (`e1' = -k1 e1 + e2 + e_sigma`) would become a
 //! lightly damped oscillator of period ~20 s: no tracking at all. Both the stated
 //! intent (large rho = fast) and the magnitudes (DSC filter time constants are
-//! typically 0.01-0.1 s, e.g. in the ESO-based DSC of the paper's ref. [20]) say that
+//! typically 0.01-0.1 s, e.g. in the ESO-based DSC of the paper's ref. \[20\]) say that
 //! rho is the filter *bandwidth*: `x2d' = rho (sigma2 - x2d)`, time constant 1/rho.
 //! That is what is implemented, for FADSC and DSC alike. Discretization: `x2d' `
 //! uses the current `sigma2`, and the state advances by the exact solution over the

@@ -12,7 +12,7 @@
 //! The printed eq (38) lost its derivative and its lower branch's meaning. It is the
 //! adaptive-gain super-twisting law of Shtessel, Taleb and Plestan, "A novel
 //! adaptive-gain supertwisting sliding mode controller", Automatica 48 (2012)
-//! 759-769, eq (10)-(11), which the paper cites as [17]:
+//! 759-769, eq (10)-(11), which the paper cites as \[17\]:
 //!
 //! ```text
 //! k2' = omega sqrt(gamma / 2) sgn(|s| - mu)   if k2 > k_m

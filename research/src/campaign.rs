@@ -11,8 +11,8 @@
 //!
 //! Station keeping (`station_*`): the vectored frame holding a point 2 m deep in a
 //! current (`config/scenarios/noisy_current.toml`), the descent a smooth ramp from the
-//! surface, with or without a fault: the setting where sensor noise once switched
-//! thrusters off.
+//! surface, with or without a fault: the setting where a detector that ignored the
+//! sensor noise would switch healthy thrusters off.
 
 use guidance::{PaperTrajectory, Reference, ReferenceSource};
 use plant_sim::Scenario;
