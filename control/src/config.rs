@@ -1,5 +1,8 @@
 //! Controller configuration: `config/controllers.toml` entries, validated once into a
-//! [`ControllerSpec`] the control core accepts.
+//! [`ControllerSpec`] the control core accepts. Every tunable of an entry is declared
+//! once in [`tunables`], with its range.
+
+pub mod tunables;
 
 use serde::Deserialize;
 
@@ -163,13 +166,6 @@ pub struct ControllerSpec {
     pub law: LawSpec,
 }
 
-fn gains(p: &mut Problems, field: &str, g: [f64; 4], lo: f64, hi: f64) -> Vector4 {
-    for (i, v) in g.iter().enumerate() {
-        p.range(format!("{field}[{i}]"), *v, lo, hi);
-    }
-    Vector4::from(g)
-}
-
 fn scheduler(p: &mut Problems, field: &str, input: [f64; 2], output: [f64; 2]) -> FuzzyScheduler {
     match FuzzyScheduler::new(input, output, field) {
         Ok(s) => s,
@@ -182,55 +178,46 @@ fn scheduler(p: &mut Problems, field: &str, input: [f64; 2], output: [f64; 2]) -
 }
 
 impl ControllerConfig {
-    /// Checks every gain and range.
+    /// Checks every tunable against its declared range ([`Self::tunables`]) and every
+    /// fuzzy range for min < max.
     pub fn validate(&self) -> Result<ControllerSpec, Error> {
         let mut p = Problems::new();
-        let observer = match self.observer {
-            ObserverConfig::Leso { bandwidth } => {
-                p.range("observer.bandwidth", bandwidth, 1e-3, 1e4);
-                Bandwidth::Fixed(bandwidth)
+        for t in self.tunables() {
+            for field in t.fields() {
+                let v = self.value(&field).expect("a declared tunable has a value");
+                t.check(&mut p, field, v);
             }
+        }
+        let observer = match self.observer {
+            ObserverConfig::Leso { bandwidth } => Bandwidth::Fixed(bandwidth),
             ObserverConfig::Faeso {
                 error,
                 bandwidth,
                 zeta,
-            } => {
-                p.range("observer.error[0]", error[0], 0.0, 1e3);
-                p.range("observer.bandwidth[0]", bandwidth[0], 1e-3, 1e4);
-                p.range("observer.bandwidth[1]", bandwidth[1], 1e-3, 1e4);
-                p.range("observer.zeta", zeta, 1e-6, 1e4);
-                Bandwidth::Fuzzy {
-                    scheduler: scheduler(&mut p, "observer", error, bandwidth),
-                    zeta,
-                }
-            }
+            } => Bandwidth::Fuzzy {
+                scheduler: scheduler(&mut p, "observer", error, bandwidth),
+                zeta,
+            },
         };
         let law = match self.law {
-            LawConfig::Dsc { k1, k2, filter } => {
-                let k1 = gains(&mut p, "law.k1", k1, 1e-6, 1e4);
-                let k2 = gains(&mut p, "law.k2", k2, 1e-6, 1e4);
-                let filter = match filter {
-                    FilterConfig::Fixed { rho } => {
-                        p.range("law.filter.rho", rho, 1e-3, 1e5);
-                        Filter::Fixed(rho)
-                    }
+            LawConfig::Dsc { k1, k2, filter } => LawSpec::Dsc {
+                k1: k1.into(),
+                k2: k2.into(),
+                filter: match filter {
+                    FilterConfig::Fixed { rho } => Filter::Fixed(rho),
                     FilterConfig::Fuzzy { error, rho } => {
-                        p.range("law.filter.error[0]", error[0], 0.0, 1e3);
-                        p.range("law.filter.rho[0]", rho[0], 1e-3, 1e5);
-                        p.range("law.filter.rho[1]", rho[1], 1e-3, 1e5);
                         Filter::Fuzzy(scheduler(&mut p, "law.filter", error, rho))
                     }
-                };
-                LawSpec::Dsc { k1, k2, filter }
-            }
+                },
+            },
             LawConfig::Pd { kp, kd } => LawSpec::Pd {
-                kp: gains(&mut p, "law.kp", kp, 0.0, 1e7),
-                kd: gains(&mut p, "law.kd", kd, 0.0, 1e7),
+                kp: kp.into(),
+                kd: kd.into(),
             },
             LawConfig::Stsmc { k1, k2, k3 } => LawSpec::SuperTwisting {
-                k1: gains(&mut p, "law.k1", k1, 0.0, 1e4),
-                k2: gains(&mut p, "law.k2", k2, 0.0, 1e4),
-                k3: gains(&mut p, "law.k3", k3, 0.0, 1e4),
+                k1: k1.into(),
+                k2: k2.into(),
+                k3: k3.into(),
                 adapt: None,
             },
             LawConfig::Astsmc {
@@ -243,35 +230,20 @@ impl ControllerConfig {
                 k_min,
                 k2_initial,
                 eta,
-            } => {
-                let k1 = gains(&mut p, "law.k1", k1, 0.0, 1e4);
-                for (f, v) in [
-                    ("law.omega", omega),
-                    ("law.gamma", gamma),
-                    ("law.mu", mu),
-                    ("law.epsilon", epsilon),
-                    ("law.beta", beta),
-                    ("law.k_min", k_min),
-                    ("law.eta", eta),
-                ] {
-                    p.range(f, v, 1e-9, 1e4);
-                }
-                p.range("law.k2_initial", k2_initial, 0.0, 1e4);
-                LawSpec::SuperTwisting {
-                    k1,
-                    k2: Vector4::repeat(k2_initial),
-                    k3: Vector4::zeros(),
-                    adapt: Some(Adaptation {
-                        omega,
-                        gamma,
-                        mu,
-                        epsilon,
-                        beta,
-                        k_min,
-                        eta,
-                    }),
-                }
-            }
+            } => LawSpec::SuperTwisting {
+                k1: k1.into(),
+                k2: Vector4::repeat(k2_initial),
+                k3: Vector4::zeros(),
+                adapt: Some(Adaptation {
+                    omega,
+                    gamma,
+                    mu,
+                    epsilon,
+                    beta,
+                    k_min,
+                    eta,
+                }),
+            },
         };
         p.finish(ControllerSpec {
             name: self.name.clone(),

@@ -1,5 +1,7 @@
 //! `config/autopilot.toml`: the daemon's configuration, validated once into a
-//! [`DaemonConfig`] (every problem reported with its field).
+//! [`DaemonConfig`] (every problem reported with its field). The ranges are the
+//! declarations the parameters use too: the daemon's (`params::table`), the gate's
+//! (`control::gate::TUNABLES`), the controllers' and the fault detector's.
 
 use std::path::{Path, PathBuf};
 
@@ -10,6 +12,8 @@ use model::{Error, Frame, FrameConfig, Problems, Vehicle, VehicleConfig};
 use control::fdi::FdiConfig;
 use control::gate::NavigationSection;
 use control::{ControllerConfig, ControllersFile};
+
+use super::params::table::{MIN_DEPTH, ORIGIN};
 
 /// `[mavlink]`.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -315,58 +319,17 @@ impl AutopilotConfig {
         for (i, g) in self.links.gcs.iter().enumerate() {
             check_address(&mut p, &format!("links.gcs[{i}]"), g);
         }
-        p.range("control.rate_hz", self.control.rate_hz, 1.0, 2000.0);
-        let r = &self.reference;
-        p.range("reference.bandwidth", r.bandwidth, 0.01, 100.0);
-        for (f, v) in [
-            ("reference.max_speed_xy", r.max_speed_xy),
-            ("reference.max_speed_z", r.max_speed_z),
-            ("reference.max_accel_xy", r.max_accel_xy),
-            ("reference.max_accel_z", r.max_accel_z),
-            ("reference.max_jerk", r.max_jerk),
-            ("reference.max_yaw_rate", r.max_yaw_rate),
-            ("reference.max_yaw_accel", r.max_yaw_accel),
-        ] {
-            p.range(f, v, 1e-3, 100.0);
+        for e in super::params::table::entries() {
+            if let Some(value) = e.file {
+                e.tunable.check(&mut p, e.tunable.field, value(&self));
+            }
         }
-        p.range("setpoints.timeout", self.setpoints.timeout, 0.01, 600.0);
-        p.range("manual.gain", self.manual.gain, 0.0, 1.0);
-        p.range("manual.timeout", self.manual.timeout, 0.05, 60.0);
-        p.range(
-            "failsafe.plant_timeout",
-            self.failsafe.plant_timeout,
-            0.01,
-            60.0,
-        );
-        p.range(
-            "failsafe.gcs_timeout",
-            self.failsafe.gcs_timeout,
-            0.5,
-            600.0,
-        );
-        p.range("arming.converge_time", self.arming.converge_time, 0.0, 60.0);
-        p.range(
-            "arming.max_innovation",
-            self.arming.max_innovation,
-            1e-6,
-            10.0,
-        );
-        let m = &self.mission;
-        p.range("mission.max_depth", m.max_depth, 0.1, 11_000.0);
-        p.range("mission.max_distance", m.max_distance, 1.0, 100_000.0);
-        p.range(
-            "mission.acceptance_radius",
-            m.acceptance_radius,
-            0.01,
-            100.0,
-        );
-        p.range("mission.speed", m.speed, 0.01, 10.0);
-        if let Some([lat, lon]) = m.origin {
-            p.range("mission.origin[0]", lat, -90.0, 90.0);
-            p.range("mission.origin[1]", lon, -180.0, 180.0);
+        if let Some(origin) = self.mission.origin {
+            for (t, v) in ORIGIN.iter().zip(origin) {
+                t.check(&mut p, t.field, v);
+            }
         }
-        p.range("limits.max_depth", self.limits.max_depth, 0.1, 11_000.0);
-        p.range("limits.min_depth", self.limits.min_depth, -100.0, 0.0);
+        MIN_DEPTH.check(&mut p, MIN_DEPTH.field, self.limits.min_depth);
         for (field, message) in self.navigation.gate().check() {
             p.push(format!("navigation.{field}"), message);
         }
@@ -434,15 +397,9 @@ impl AutopilotConfig {
         });
         let fdi = load(&mut p, "fdi.settings", &self.fdi.settings).and_then(|(path, text)| {
             model::config::parse_toml::<FdiConfig>(&text, &path)
+                .and_then(|c| c.check().map(|()| c).map_err(|e| e.in_file(&path)))
                 .map_err(|e| nested(&mut p, e))
                 .ok()
-                .and_then(|c| match c.check() {
-                    Ok(()) => Some(c),
-                    Err(e) => {
-                        p.push(format!("{}", path.display()), e);
-                        None
-                    }
-                })
         });
         if let (Some(vehicle), Some(frame)) = (&vehicle, &frame) {
             super::limits::check_speeds(&mut p, vehicle, frame, &self.reference, &self.mission);

@@ -1,10 +1,13 @@
-//! The detector's settings (`config/fdi.toml`), checked once.
+//! The detector's settings (`config/fdi.toml`), each declared once with its range
+//! ([`FdiConfig::TUNABLES`]) and checked once.
 
-use model::DOF;
+use model::config::Tunable;
+use model::{DOF, Error, Problems};
 
 use super::MAX_SAMPLES;
 
-/// Detector settings (validated by [`FdiConfig::check`]).
+/// Detector settings (validated by [`FdiConfig::check`]; ranges in
+/// [`FdiConfig::TUNABLES`]).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct FdiConfig {
@@ -96,56 +99,276 @@ fn default_cascade_time() -> f64 {
     10.0
 }
 
+/// `FdiConfig::TUNABLES` entry `f(field, param, min, max, unit, description)`.
+const fn f(
+    field: &'static str,
+    param: &'static str,
+    min: f64,
+    max: f64,
+    unit: &'static str,
+    description: &'static str,
+) -> Tunable {
+    Tunable::float(field, param, min, max, unit, description)
+}
+
 impl FdiConfig {
-    /// Checks the values; returns every problem with its field.
-    pub fn check(&self) -> Result<(), String> {
-        let mut p = Vec::new();
-        let mut range = |name: &str, v: f64, lo: f64, hi: f64| {
-            if !(v.is_finite() && v >= lo && v <= hi) {
-                p.push(format!("{name} = {v} is outside [{lo}, {hi}]"));
-            }
-        };
-        range("observer_bandwidth", self.observer_bandwidth, 0.1, 1000.0);
-        range("sample_period", self.sample_period, 1e-4, 1.0);
-        range("window", self.window, 0.0, 60.0);
-        range("min_lag", self.min_lag, 0.0, 60.0);
-        range("max_lag", self.max_lag, self.min_lag, self.window);
-        for (i, s) in self.sigma.iter().enumerate() {
-            range(&format!("sigma[{i}]"), *s, 1e-9, 1e9);
-        }
-        range("threshold", self.threshold, 0.0, 1e12);
-        range("consistency", self.consistency, 0.0, 1.0);
-        range("min_change", self.min_change, 0.0, 1.0);
-        range("confirm", self.confirm as f64, 1.0, 1000.0);
-        range("dead_below", self.dead_below, 0.0, 1.0);
-        range("separation", self.separation, 0.0, 1e12);
-        range("ambiguity", self.ambiguity, 0.0, 1.0);
-        range("settle", self.settle, 0.0, 60.0);
-        range("sigma_time", self.sigma_time, 0.0, 3600.0);
-        range("noise_time", self.noise_time, 1e-3, 3600.0);
-        range("noise_margin", self.noise_margin, 1.0, 1e6);
-        range("cascade_time", self.cascade_time, 0.0, 3600.0);
-        range("warmup", self.warmup, 0.0, 3600.0);
-        range("degree", self.degree as f64, 0.0, 3.0);
-        range("probe_amplitude", self.probe_amplitude, 0.0, 1e4);
-        range("resolve_time", self.resolve_time, 0.0, 60.0);
-        range(
+    /// FD_THRESH. 0.01..1e6: the statistic is twice a log-likelihood ratio of residuals
+    /// in units of their scale, so its range does not depend on the frame (a T200 vehicle
+    /// or the paper's 10 kN one); calibrated at 10, and above 1e6 no fault a calibration
+    /// would still want to see is left.
+    pub const THRESHOLD: Tunable = f(
+        "threshold",
+        "FD_THRESH",
+        0.01,
+        1e6,
+        "",
+        "GLR statistic above which a change is declared",
+    );
+
+    /// FD_PROBE. 0..20 N: at most half a T200's reverse thrust (40.2 N), so that the
+    /// control keeps its margin on a real vehicle; the paper's 10 kN frame is probed
+    /// with 10 N (docs/fault-detection.md). The allocation scales the probe down near a
+    /// thrust limit.
+    pub const PROBE_AMPLITUDE: Tunable = f(
+        "probe_amplitude",
+        "FD_PROBE",
+        0.0,
+        20.0,
+        "N",
+        "peak thrust per thruster of the null-space probe (0 = off)",
+    );
+
+    /// Every key of the file, in field order: the one declaration [`Self::check`] reads.
+    /// Only [`Self::THRESHOLD`] and [`Self::PROBE_AMPLITUDE`] are parameters: the rest
+    /// shape the detector, which is built once at start.
+    pub const TUNABLES: [Tunable; 24] = [
+        f(
+            "observer_bandwidth",
+            "",
+            0.1,
+            1000.0,
+            "rad/s",
+            "diagnostic observer bandwidth",
+        ),
+        f("sample_period", "", 1e-4, 1.0, "s", "test period"),
+        f("window", "", 0.0, 60.0, "s", "residual window of a test"),
+        f(
+            "min_lag",
+            "",
+            0.0,
+            60.0,
+            "s",
+            "onsets tested from this before the newest sample",
+        ),
+        f(
+            "max_lag",
+            "",
+            0.0,
+            60.0,
+            "s",
+            "... to this (min_lag..window)",
+        ),
+        f(
+            "sigma",
+            "",
+            1e-9,
+            1e9,
+            "N or N m",
+            "smallest residual scale",
+        )
+        .channels(),
+        f(
+            "sigma_time",
+            "",
+            0.0,
+            3600.0,
+            "s",
+            "time constant of the residual scale",
+        ),
+        f(
+            "noise_time",
+            "",
+            1e-3,
+            3600.0,
+            "s",
+            "time constant of the noise estimate",
+        ),
+        f(
+            "noise_margin",
+            "",
+            1.0,
+            1e6,
+            "",
+            "factor on the noise's residual variance",
+        ),
+        f(
+            "cascade_time",
+            "",
+            0.0,
+            3600.0,
+            "s",
+            "a second loss within this is suspect",
+        ),
+        Tunable::int(
+            "degree",
+            "",
+            0.0,
+            3.0,
+            "",
+            "degree of the polynomial background",
+        ),
+        Tunable::flag(
+            "model_error_term",
+            "",
+            "the applied wrench in the background",
+        ),
+        Self::THRESHOLD,
+        f(
+            "consistency",
+            "",
+            0.0,
+            1.0,
+            "",
+            "share of a free change a column must explain",
+        ),
+        f(
+            "min_change",
+            "",
+            0.0,
+            1.0,
+            "",
+            "smallest effectiveness change reported",
+        ),
+        Tunable::int("confirm", "", 1.0, 1000.0, "", "consecutive tests agreeing"),
+        f(
+            "dead_below",
+            "",
+            0.0,
+            1.0,
+            "",
+            "effectiveness below which a thruster is off",
+        ),
+        f(
+            "separation",
+            "",
+            0.0,
+            1e12,
+            "",
+            "statistic gap to a plausible alternative",
+        ),
+        f(
+            "ambiguity",
+            "",
+            0.0,
+            1.0,
+            "",
+            "ratio to the best of a plausible alternative",
+        ),
+        f(
+            "settle",
+            "",
+            0.0,
+            60.0,
+            "s",
+            "wait after a declaration, on top of the window",
+        ),
+        f(
+            "warmup",
+            "",
+            0.0,
+            3600.0,
+            "s",
+            "wait after start before the first test",
+        ),
+        Self::PROBE_AMPLITUDE,
+        f(
             "probe_frequency",
-            self.probe_frequency,
+            "",
             0.01,
-            0.25 / self.sample_period,
+            2500.0,
+            "Hz",
+            "probe frequency (<= 1 / (4 sample_period))",
+        ),
+        f(
+            "resolve_time",
+            "",
+            0.0,
+            60.0,
+            "s",
+            "share test's time after a group's declaration",
+        ),
+    ];
+
+    /// The value at `field`, a key of the file as in [`Tunable::fields`] (`sigma[2]`).
+    pub fn value(&self, field: &str) -> Option<f64> {
+        let flag = |b: bool| f64::from(u8::from(b));
+        Some(match field {
+            "observer_bandwidth" => self.observer_bandwidth,
+            "sample_period" => self.sample_period,
+            "window" => self.window,
+            "min_lag" => self.min_lag,
+            "max_lag" => self.max_lag,
+            "sigma[0]" => self.sigma[0],
+            "sigma[1]" => self.sigma[1],
+            "sigma[2]" => self.sigma[2],
+            "sigma[3]" => self.sigma[3],
+            "sigma_time" => self.sigma_time,
+            "noise_time" => self.noise_time,
+            "noise_margin" => self.noise_margin,
+            "cascade_time" => self.cascade_time,
+            "degree" => self.degree as f64,
+            "model_error_term" => flag(self.model_error_term),
+            "threshold" => self.threshold,
+            "consistency" => self.consistency,
+            "min_change" => self.min_change,
+            "confirm" => self.confirm as f64,
+            "dead_below" => self.dead_below,
+            "separation" => self.separation,
+            "ambiguity" => self.ambiguity,
+            "settle" => self.settle,
+            "warmup" => self.warmup,
+            "probe_amplitude" => self.probe_amplitude,
+            "probe_frequency" => self.probe_frequency,
+            "resolve_time" => self.resolve_time,
+            _ => return None,
+        })
+    }
+
+    /// Checks every value against [`Self::TUNABLES`], `max_lag` against
+    /// `min_lag..=window`, the probe frequency against a quarter of the test rate and the
+    /// window's length in samples; returns every problem with its field.
+    pub fn check(&self) -> Result<(), Error> {
+        let mut p = Problems::new();
+        for t in &Self::TUNABLES {
+            for field in t.fields() {
+                let v = self.value(&field).expect("a declared tunable has a value");
+                t.check(&mut p, field, v);
+            }
+        }
+        p.check(
+            (self.min_lag..=self.window).contains(&self.max_lag),
+            "max_lag",
+            format!(
+                "{} s must lie in [min_lag, window] = [{}, {}] s",
+                self.max_lag, self.min_lag, self.window
+            ),
+        );
+        let top = 0.25 / self.sample_period;
+        p.check(
+            self.probe_frequency <= top,
+            "probe_frequency",
+            format!(
+                "{} Hz is above a quarter of the test rate ({top} Hz)",
+                self.probe_frequency
+            ),
         );
         let n = self.samples();
-        if !(8..=MAX_SAMPLES).contains(&n) {
-            p.push(format!(
-                "window / sample_period = {n} samples: 8..={MAX_SAMPLES} are supported"
-            ));
-        }
-        if p.is_empty() {
-            Ok(())
-        } else {
-            Err(p.join("; "))
-        }
+        p.check(
+            (8..=MAX_SAMPLES).contains(&n),
+            "window",
+            format!("window / sample_period = {n} samples: 8..={MAX_SAMPLES} are supported"),
+        );
+        p.finish(())
     }
 
     /// Samples in a window.

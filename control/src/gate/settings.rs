@@ -3,74 +3,60 @@
 
 use serde::Deserialize;
 
-/// One tunable of the gate: its `[navigation]` field, its parameter, range and unit.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Tunable {
-    /// Field of `[navigation]` in the daemon's configuration file.
-    pub field: &'static str,
-    /// Parameter id.
-    pub param: &'static str,
-    /// Smallest value.
-    pub min: f64,
-    /// Largest value.
-    pub max: f64,
-    /// Unit.
-    pub unit: &'static str,
-    /// One line.
-    pub description: &'static str,
-}
+pub use model::config::Tunable;
 
 /// The gate's tunables, in [`GateSettings::get`] order: the one declaration that the
-/// configuration check and the parameters both read.
+/// configuration check and the parameters both read. Fields are keys of
+/// `[navigation]`.
 pub const TUNABLES: [Tunable; 6] = [
-    Tunable {
-        field: "gate_sigmas",
-        param: "NAV_GATE_SIGMAS",
-        min: 2.0,
-        max: 1000.0,
-        unit: "",
-        description: "gate width in mean absolute innovations",
-    },
-    Tunable {
-        field: "gate_position",
-        param: "NAV_GATE_POS",
-        min: 1e-3,
-        max: 1000.0,
-        unit: "m",
-        description: "smallest gate on x, y, z",
-    },
-    Tunable {
-        field: "gate_yaw",
-        param: "NAV_GATE_YAW",
-        min: 1e-3,
-        max: 3.2,
-        unit: "rad",
-        description: "smallest gate on yaw",
-    },
-    Tunable {
-        field: "max_dt",
-        param: "NAV_MAX_DT",
-        min: 1e-3,
-        max: 10.0,
-        unit: "s",
-        description: "largest step between two measurement stamps",
-    },
-    Tunable {
-        field: "persist",
-        param: "NAV_PERSIST",
-        min: 0.01,
-        max: 60.0,
-        unit: "s",
-        description: "agreeing refusals taken as the sensor's new truth after",
-    },
-    Tunable {
-        field: "timeout",
-        param: "NAV_TIMEOUT",
-        min: 0.05,
-        max: 600.0,
-        unit: "s",
-        description: "refusals after which navigation is lost",
-    },
+    Tunable::float(
+        "gate_sigmas",
+        "NAV_GATE_SIGMAS",
+        2.0,
+        1000.0,
+        "",
+        "gate width in mean absolute innovations",
+    ),
+    Tunable::float(
+        "gate_position",
+        "NAV_GATE_POS",
+        1e-3,
+        1000.0,
+        "m",
+        "smallest gate on x, y, z",
+    ),
+    Tunable::float(
+        "gate_yaw",
+        "NAV_GATE_YAW",
+        1e-3,
+        3.2,
+        "rad",
+        "smallest gate on yaw",
+    ),
+    Tunable::float(
+        "max_dt",
+        "NAV_MAX_DT",
+        1e-3,
+        10.0,
+        "s",
+        "largest step between two measurement stamps",
+    ),
+    Tunable::float(
+        "persist",
+        "NAV_PERSIST",
+        0.01,
+        60.0,
+        "s",
+        "agreeing refusals taken as the sensor's new truth after",
+    ),
+    Tunable::float(
+        "timeout",
+        "NAV_TIMEOUT",
+        0.05,
+        600.0,
+        "s",
+        "refusals after which navigation is lost",
+    ),
 ];
 
 /// The gate's settings.
@@ -141,11 +127,8 @@ impl GateSettings {
         let mut out = Vec::new();
         for (i, t) in TUNABLES.iter().enumerate() {
             let v = self.get(i);
-            if !(v.is_finite() && (t.min..=t.max).contains(&v)) {
-                out.push((
-                    t.field,
-                    format!("{v} is outside [{}, {}] {}", t.min, t.max, t.unit),
-                ));
+            if let Some(message) = t.refusal(v) {
+                out.push((t.field, message));
             }
         }
         if self.persist >= self.timeout {

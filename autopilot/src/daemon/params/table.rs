@@ -1,0 +1,281 @@
+//! The daemon's own tunables, each declared once: its key in `config/autopilot.toml`,
+//! parameter, kind, range, unit, description, and where its value lives (in the file
+//! and in [`Settings`]). The configuration check and PARAM_SET both read these ranges;
+//! the controllers', the gate's and the fault detector's tunables are declared in the
+//! control crate and joined in by [`super::Params::new`].
+//!
+//! The groups are in parameter-index order (ground stations cache by index):
+//! [`SCHEME`], then the controllers' parameters, [`LIMITS`], the gate's `NAV_*`, and
+//! [`SWITCHES`].
+
+use control::fdi::FdiConfig;
+use model::config::Tunable;
+
+use super::super::config::{AutopilotConfig, GcsAction};
+use super::super::limits::VehicleLimits;
+use super::{SCHEMES, Settings};
+
+/// One of the daemon's parameters and where its value lives.
+#[derive(Debug, Clone, Copy)]
+pub struct Entry {
+    /// The declaration.
+    pub tunable: Tunable,
+    /// Its value in `config/autopilot.toml` (`None`: not in that file).
+    pub file: Option<fn(&AutopilotConfig) -> f64>,
+    /// Its value in the settings.
+    pub(super) get: fn(&Settings) -> f64,
+    /// Writes it; an error says why the value cannot be taken.
+    pub(super) set: fn(&mut Settings, f64) -> Result<(), String>,
+    /// A top below `tunable.max` for this vehicle: its top speed, which the file is
+    /// checked against too (`daemon::limits::check_speeds`).
+    pub cap: Option<fn(&VehicleLimits) -> f64>,
+    /// Refused while armed unless unchanged.
+    pub(super) disarmed_only: bool,
+}
+
+impl Entry {
+    const fn capped(self, cap: fn(&VehicleLimits) -> f64) -> Self {
+        Entry {
+            cap: Some(cap),
+            ..self
+        }
+    }
+}
+
+/// A real number at the same path in the file and in the settings, the path being its
+/// key: `at!(section.key => "PARAM", min, max, "unit", "description")`.
+macro_rules! at {
+    ($head:ident $(. $rest:ident)* => $id:literal, $min:expr, $max:expr, $unit:literal, $what:literal) => {
+        Entry {
+            tunable: Tunable::float(
+                concat!(stringify!($head) $(, ".", stringify!($rest))*),
+                $id,
+                $min,
+                $max,
+                $unit,
+                $what,
+            ),
+            file: Some(|c| c.$head $(.$rest)*),
+            get: |s| s.$head $(.$rest)*,
+            set: |s, v| {
+                s.$head $(.$rest)* = v;
+                Ok(())
+            },
+            cap: None,
+            disarmed_only: false,
+        }
+    };
+}
+
+/// A switch at the same path in the file and in the settings, the path being its key:
+/// `switch!(section.key => "PARAM", "description")`.
+macro_rules! switch {
+    ($head:ident $(. $rest:ident)* => $id:literal, $what:literal) => {
+        Entry {
+            tunable: Tunable::flag(
+                concat!(stringify!($head) $(, ".", stringify!($rest))*),
+                $id,
+                $what,
+            ),
+            file: Some(|c| f64::from(u8::from(c.$head $(.$rest)*))),
+            get: |s| f64::from(u8::from(s.$head $(.$rest)*)),
+            set: |s, v| {
+                s.$head $(.$rest)* = v != 0.0;
+                Ok(())
+            },
+            cap: None,
+            disarmed_only: false,
+        }
+    };
+}
+
+/// A real number declared elsewhere (another file's key) at this path of the settings:
+/// `setting!(DECLARATION => path)`.
+macro_rules! setting {
+    ($t:expr => $($f:ident).+) => {
+        Entry {
+            tunable: $t,
+            file: None,
+            get: |s| s.$($f).+,
+            set: |s, v| {
+                s.$($f).+ = v;
+                Ok(())
+            },
+            cap: None,
+            disarmed_only: false,
+        }
+    };
+}
+
+/// The index of the scheme flown in [`SCHEMES`] (0 when it has none).
+pub(super) fn scheme_index(s: &Settings) -> usize {
+    SCHEMES
+        .iter()
+        .position(|n| *n == s.controllers[s.active].name)
+        .unwrap_or(0)
+}
+
+/// CTRL_SCHEME, CTRL_RATE_HZ.
+pub const SCHEME: [Entry; 2] = [
+    Entry {
+        tunable: Tunable::choice(
+            "",
+            "CTRL_SCHEME",
+            &SCHEMES,
+            0.0,
+            "the scheme flown (changed only while disarmed)",
+        ),
+        file: None,
+        get: |s| scheme_index(s) as f64,
+        set: |s, v| {
+            let name = SCHEMES[v as usize];
+            match s.controllers.iter().position(|c| c.name == name) {
+                Some(i) => {
+                    s.active = i;
+                    Ok(())
+                }
+                None => Err(format!("{name} is not in the controllers file")),
+            }
+        },
+        cap: None,
+        disarmed_only: true,
+    },
+    Entry {
+        tunable: Tunable::float(
+            "control.rate_hz",
+            "CTRL_RATE_HZ",
+            1.0,
+            2000.0,
+            "Hz",
+            "control rate when the plant is not in lockstep",
+        ),
+        file: Some(|c| c.control.rate_hz),
+        get: |s| s.control_rate_hz,
+        set: |s, v| {
+            s.control_rate_hz = v;
+            Ok(())
+        },
+        cap: None,
+        disarmed_only: false,
+    },
+];
+
+/// Reference shaping, setpoints, manual input, failsafe timeouts, arming, missions,
+/// depth, and the fault detector's threshold and probe (declared with `fdi.toml`).
+/// Speeds stop at the vehicle's top speeds as well (`daemon::limits`).
+///
+/// REF_JERK: 1e-3..1000 m/s^3, a decade above the acceleration limits (100 m/s^2) as
+/// the shaping bandwidth goes to 100 rad/s: the paper's 10 kN frame (some 300 m/s^2
+/// in surge) takes a step's 100 m/s^2 within 0.1 s, where a limit of 100 would stretch
+/// every ramp to 1 s; a T200 vehicle (about 3 m/s^2) uses a few m/s^3.
+#[rustfmt::skip]
+pub const LIMITS: [Entry; 22] = [
+    at!(reference.bandwidth => "REF_BW", 0.01, 100.0, "rad/s", "bandwidth of the shaping"),
+    at!(reference.max_speed_xy => "REF_VEL_XY", 1e-3, 100.0, "m/s", "horizontal speed limit")
+        .capped(|l| l.top_speed_xy),
+    at!(reference.max_speed_z => "REF_VEL_Z", 1e-3, 100.0, "m/s", "vertical speed limit")
+        .capped(|l| l.top_speed_z),
+    at!(reference.max_accel_xy => "REF_ACC_XY", 1e-3, 100.0, "m/s^2", "horizontal accel. limit"),
+    at!(reference.max_accel_z => "REF_ACC_Z", 1e-3, 100.0, "m/s^2", "vertical accel. limit"),
+    at!(reference.max_jerk => "REF_JERK", 1e-3, 1000.0, "m/s^3", "jerk limit, translation"),
+    at!(reference.max_yaw_rate => "REF_YAW_RATE", 1e-3, 100.0, "rad/s", "yaw rate limit")
+        .capped(|l| l.top_yaw_rate),
+    at!(reference.max_yaw_accel => "REF_YAW_ACC", 1e-3, 100.0, "rad/s^2", "yaw accel. limit"),
+    at!(setpoints.timeout => "SP_TIMEOUT", 0.01, 600.0, "s", "a GUIDED stream older holds"),
+    at!(manual.gain => "MAN_GAIN", 0.0, 1.0, "", "share of the wrench at full stick"),
+    at!(manual.timeout => "MAN_TIMEOUT", 0.05, 60.0, "s", "older sticks are neutral"),
+    at!(failsafe.plant_timeout => "FS_PLANT_TIMEOUT", 0.01, 60.0, "s", "no measurement: lost"),
+    at!(failsafe.gcs_timeout => "FS_GCS_TIMEOUT", 0.5, 600.0, "s", "no GCS heartbeat: failsafe"),
+    at!(arming.converge_time => "ARM_CONV_TIME", 0.0, 60.0, "s", "measurements before arming"),
+    at!(arming.max_innovation => "ARM_MAX_INNOV", 1e-6, 10.0, "m or rad", "converged below"),
+    at!(mission.speed => "WP_SPEED", 0.01, 10.0, "m/s", "speed along mission legs")
+        .capped(|l| l.top_speed_xy),
+    at!(mission.acceptance_radius => "WP_RADIUS", 0.01, 100.0, "m", "when an item gives none"),
+    at!(mission.max_depth => "MIS_MAX_DEPTH", 0.1, 11_000.0, "m", "deepest mission point"),
+    at!(mission.max_distance => "MIS_MAX_DIST", 1.0, 1e5, "m", "largest waypoint offset N, E"),
+    at!(limits.max_depth => "DEPTH_MAX", 0.1, 11_000.0, "m", "deepest target of any mode"),
+    setting!(FdiConfig::THRESHOLD => fdi.threshold),
+    setting!(FdiConfig::PROBE_AMPLITUDE => fdi.probe),
+];
+
+/// The GCS failsafe's actions, numbered from 1 as FS_GCS_ACTION.
+const GCS_ACTIONS: [GcsAction; 3] = [GcsAction::Surface, GcsAction::Poshold, GcsAction::Disarm];
+
+fn action_number(a: GcsAction) -> f64 {
+    GCS_ACTIONS
+        .iter()
+        .position(|x| *x == a)
+        .map_or(0.0, |i| i as f64 + 1.0)
+}
+
+/// The switches (INT32).
+#[rustfmt::skip]
+pub const SWITCHES: [Entry; 5] = [
+    switch!(failsafe.gcs_enable => "FS_GCS_ENABLE", "GCS heartbeat failsafe on"),
+    Entry {
+        tunable: Tunable::choice(
+            "failsafe.gcs_action",
+            "FS_GCS_ACTION",
+            &["surface", "poshold", "disarm"],
+            1.0,
+            "what the GCS failsafe does",
+        ),
+        file: Some(|c| action_number(c.failsafe.gcs_action)),
+        get: |s| action_number(s.failsafe.gcs_action),
+        set: |s, v| {
+            s.failsafe.gcs_action = GCS_ACTIONS[v as usize - 1];
+            Ok(())
+        },
+        cap: None,
+        disarmed_only: false,
+    },
+    switch!(fdi.enabled => "FD_ENABLE", "run the thruster fault detector"),
+    switch!(fdi.reallocate => "FD_REALLOC", "fly on the healthy thrusters, else report"),
+    Entry {
+        tunable: Tunable::flag("", "FD_RESET", "1 forgets the declared faults (reads 0)"),
+        file: None,
+        get: |_| 0.0,
+        set: |s, v| {
+            s.fdi.reset = v != 0.0;
+            Ok(())
+        },
+        cap: None,
+        disarmed_only: false,
+    },
+];
+
+/// `mission.origin` (optional), which has no parameter: SET_GPS_GLOBAL_ORIGIN moves it.
+pub const ORIGIN: [Tunable; 2] = [
+    Tunable::float(
+        "mission.origin[0]",
+        "",
+        -90.0,
+        90.0,
+        "deg",
+        "local origin's latitude",
+    ),
+    Tunable::float(
+        "mission.origin[1]",
+        "",
+        -180.0,
+        180.0,
+        "deg",
+        "local origin's longitude",
+    ),
+];
+
+/// `limits.min_depth`, which has no parameter: where the surface is belongs to the
+/// plant, not to tuning.
+pub const MIN_DEPTH: Tunable = Tunable::float(
+    "limits.min_depth",
+    "",
+    -100.0,
+    0.0,
+    "m",
+    "shallowest target (0 = the surface; negative only for a plant without one)",
+);
+
+/// Every entry, in parameter-index order but for the controllers' and the gate's.
+pub fn entries() -> impl Iterator<Item = &'static Entry> {
+    SCHEME.iter().chain(&LIMITS).chain(&SWITCHES)
+}
