@@ -13,6 +13,9 @@ cd "$(dirname "$0")/.."
 echo "== Python packages of the acceptance tests (pinned)"
 python3 -m pip install --quiet --disable-pip-version-check -r tests/acceptance/requirements.txt
 
+echo "== layout: files under 500 lines, no import circle, no plotters in the daemon"
+python3 tests/layout_check.py
+
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
 

@@ -9,7 +9,7 @@
 
 use model::Vector4;
 
-use crate::session::Measurement;
+use crate::measurement::Measurement;
 
 /// How a glitch changes a measurement's `time_usec`.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -11,6 +11,7 @@ pub mod command;
 pub mod disturbance;
 pub mod fault;
 pub mod glitch;
+pub mod measurement;
 pub mod noise;
 pub mod plant;
 pub mod report;

@@ -22,10 +22,11 @@
 use std::collections::VecDeque;
 use std::time::Duration;
 
-use model::{Vector4, Vector6};
+use model::Vector6;
 use serde::Serialize;
 
 use crate::glitch::{Glitches, SensorGlitch};
+pub use crate::measurement::Measurement;
 use crate::{Plant, Scenario, Sensor, Truth};
 
 /// How simulation time relates to wall time.
@@ -39,18 +40,6 @@ pub enum Mode {
     },
     /// Free-run against the wall clock, holding the last controls.
     Realtime,
-}
-
-/// A noisy pose measurement, as ODOMETRY carries it. As emitted, a sensor glitch
-/// ([`crate::glitch`]) may have changed `time_usec` and `eta`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Measurement {
-    /// Simulation time of the measurement (us), or its glitched stamp.
-    pub time_usec: u64,
-    /// Measured `[x, y, z, psi]` (m, rad), NED.
-    pub eta: Vector4,
-    /// Standard deviation of the noise on each component (m, rad).
-    pub sigma: Vector4,
 }
 
 /// Actuator controls after validation by the bridge.

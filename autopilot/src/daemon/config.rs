@@ -3,17 +3,15 @@
 //! declarations the parameters use too: the daemon's (`params::table`), the gate's
 //! (`control::gate::TUNABLES`), the controllers' and the fault detector's.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use serde::Deserialize;
 
-use model::{Error, Frame, FrameConfig, Problems, Vehicle, VehicleConfig};
+use model::{Frame, Vehicle};
 
+use control::ControllerConfig;
 use control::fdi::FdiConfig;
 use control::gate::NavigationSection;
-use control::{ControllerConfig, ControllersFile};
-
-use super::params::table::{MIN_DEPTH, ORIGIN};
 
 /// `[mavlink]`.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -278,144 +276,4 @@ pub struct DaemonConfig {
     pub active: usize,
     /// Fault detector settings.
     pub fdi: FdiConfig,
-}
-
-/// Checks that `s` is a link address the daemon opens (rust-mavlink notation).
-pub fn check_address(p: &mut Problems, field: &str, s: &str) {
-    if let Err(e) = s.parse::<link::Address>() {
-        p.push(field, e);
-    }
-}
-
-impl AutopilotConfig {
-    /// Loads the file and everything it names, checks every field, and returns all
-    /// problems at once.
-    pub fn load(path: &Path) -> Result<DaemonConfig, Error> {
-        let cfg: AutopilotConfig = model::load_toml(path)?;
-        cfg.validate(path.parent().unwrap_or(Path::new(".")))
-            .map_err(|e| e.in_file(path))
-    }
-
-    /// Validates against files resolved relative to `dir`.
-    pub fn validate(self, dir: &Path) -> Result<DaemonConfig, Error> {
-        let mut p = Problems::new();
-        p.check(
-            self.mavlink.system_id > 0,
-            "mavlink.system_id",
-            "0 is broadcast: use 1..=255",
-        );
-        check_address(&mut p, "links.plant", &self.links.plant);
-        p.check(
-            matches!(
-                self.links.plant.split_once(':'),
-                Some(("tcpout" | "tcpin", _))
-            ),
-            "links.plant",
-            format!(
-                "{:?}: the plant link is TCP (tcpout: or tcpin:)",
-                self.links.plant
-            ),
-        );
-        for (i, g) in self.links.gcs.iter().enumerate() {
-            check_address(&mut p, &format!("links.gcs[{i}]"), g);
-        }
-        for e in super::params::table::entries() {
-            if let Some(value) = e.file {
-                e.tunable.check(&mut p, e.tunable.field, value(&self));
-            }
-        }
-        if let Some(origin) = self.mission.origin {
-            for (t, v) in ORIGIN.iter().zip(origin) {
-                t.check(&mut p, t.field, v);
-            }
-        }
-        MIN_DEPTH.check(&mut p, MIN_DEPTH.field, self.limits.min_depth);
-        for (field, message) in self.navigation.gate().check() {
-            p.push(format!("navigation.{field}"), message);
-        }
-        super::telemetry::check_rates(&mut p, &self.telemetry);
-
-        let load = |p: &mut Problems, field: &str, rel: &Path| -> Option<(PathBuf, String)> {
-            let path = dir.join(rel);
-            match std::fs::read_to_string(&path) {
-                Ok(text) => Some((path, text)),
-                Err(e) => {
-                    p.push(field, format!("{}: {e}", path.display()));
-                    None
-                }
-            }
-        };
-        let nested = |p: &mut Problems, e: Error| match e {
-            Error::Invalid(inner) => {
-                let file = inner.file.clone();
-                for q in inner.list {
-                    let prefix = file
-                        .as_ref()
-                        .map_or(String::new(), |f| format!("{}: ", f.display()));
-                    p.push(format!("{prefix}{}", q.field), q.message);
-                }
-            }
-            other => p.push("vehicle", other.to_string()),
-        };
-        let vehicle =
-            load(&mut p, "vehicle.model", &self.vehicle.model).and_then(|(path, text)| {
-                model::config::parse_toml::<VehicleConfig>(&text, &path)
-                    .and_then(|c| c.validate().map_err(|e| e.in_file(&path)))
-                    .map_err(|e| nested(&mut p, e))
-                    .ok()
-            });
-        let frame = load(&mut p, "vehicle.frame", &self.vehicle.frame).and_then(|(path, text)| {
-            model::config::parse_toml::<FrameConfig>(&text, &path)
-                .and_then(|c| c.validate().map_err(|e| e.in_file(&path)))
-                .map_err(|e| nested(&mut p, e))
-                .ok()
-        });
-        let controllers = load(&mut p, "vehicle.controllers", &self.vehicle.controllers).and_then(
-            |(path, text)| {
-                model::config::parse_toml::<ControllersFile>(&text, &path)
-                    .and_then(|c| c.validate().map(|_| c).map_err(|e| e.in_file(&path)))
-                    .map_err(|e| nested(&mut p, e))
-                    .ok()
-            },
-        );
-        let active = controllers.as_ref().and_then(|c| {
-            let i = c
-                .controller
-                .iter()
-                .position(|x| x.name == self.vehicle.controller);
-            if i.is_none() {
-                let names: Vec<&str> = c.controller.iter().map(|x| x.name.as_str()).collect();
-                p.push(
-                    "vehicle.controller",
-                    format!(
-                        "{:?} is not in the controllers file: one of {names:?}",
-                        self.vehicle.controller
-                    ),
-                );
-            }
-            i
-        });
-        let fdi = load(&mut p, "fdi.settings", &self.fdi.settings).and_then(|(path, text)| {
-            model::config::parse_toml::<FdiConfig>(&text, &path)
-                .and_then(|c| c.check().map(|()| c).map_err(|e| e.in_file(&path)))
-                .map_err(|e| nested(&mut p, e))
-                .ok()
-        });
-        if let (Some(vehicle), Some(frame)) = (&vehicle, &frame) {
-            super::limits::check_speeds(&mut p, vehicle, frame, &self.reference, &self.mission);
-        }
-        match (vehicle, frame, controllers, active, fdi) {
-            (Some(vehicle), Some(frame), Some(c), Some(active), Some(fdi)) if p.is_empty() => {
-                Ok(DaemonConfig {
-                    file: self,
-                    vehicle,
-                    frame,
-                    controllers: c.controller,
-                    active,
-                    fdi,
-                })
-            }
-            _ => Err(Error::Invalid(p)),
-        }
-    }
 }

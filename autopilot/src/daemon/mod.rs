@@ -34,6 +34,7 @@ pub mod statustext;
 pub mod step;
 pub mod streams;
 pub mod telemetry;
+pub mod validation;
 pub mod wire;
 
 pub use config::{AutopilotConfig, DaemonConfig};

@@ -3,7 +3,7 @@
 use serde::Serialize;
 
 use super::SCHEMES;
-use super::report::{ControllerRow, ObserverRow};
+use super::rows::{ControllerRow, ObserverRow};
 
 /// One claim and the verdict.
 #[derive(Debug, Clone, Serialize, PartialEq)]

@@ -10,6 +10,7 @@ pub mod csv;
 pub mod inputs;
 pub mod plots;
 pub mod report;
+pub mod rows;
 
 use guidance::PaperTrajectory;
 use plant_sim::Scenario;

@@ -1,0 +1,116 @@
+#!/usr/bin/env python3
+"""Checks the layout rules that no compiler checks:
+
+* no Rust source file over 500 lines;
+* no import circle between the modules of a crate (edges: `use crate::x`,
+  `use super::x` and inline `crate::x::` / `super::x::` paths, resolved to the sibling
+  module they name);
+* the daemon's crate does not build plotters (`cargo tree`).
+
+`python3 tests/layout_check.py` prints the crate graph and each crate's module graph,
+and exits 1 on a violation. README's test command runs it.
+"""
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+MAX_LINES = 500
+CRATES = ["model", "guidance", "control", "mission", "link", "plant-sim", "autopilot", "research"]
+
+
+def module_of(src: Path, f: Path) -> tuple:
+    rel = f.relative_to(src).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] in ("mod", "lib", "main"):
+        parts = parts[:-1]
+    return tuple(parts)
+
+
+def edges(src: Path) -> dict:
+    """Module -> the sibling-or-other modules of the same crate it names."""
+    graph = {}
+    files = [f for f in src.rglob("*.rs") if "bin" not in f.relative_to(src).parts]
+    mods = {module_of(src, f): f for f in files}
+    for m, f in mods.items():
+        text = f.read_text()
+        # Only the code before the unit tests, without comments.
+        text = text.split("#[cfg(test)]")[0]
+        text = "\n".join(line.split("//")[0] for line in text.splitlines())
+        targets = set()
+        for kind, path in re.findall(r"\b(crate|super)((?:::(?:super|[a-z_][a-z0-9_]*))+)", text):
+            segs = path.strip(":").split("::")
+            if kind == "crate":
+                base = []
+            else:
+                # `super` names the parent module (of `a/b.rs` and of `a/b/mod.rs`: `a`).
+                base = list(m[:-1])
+                while segs and segs[0] == "super":
+                    base = base[:-1]
+                    segs = segs[1:]
+            cand = base + segs
+            # The longest prefix that is a module of the crate.
+            for n in range(len(cand), 0, -1):
+                t = tuple(cand[:n])
+                if t in mods and t != m and not (len(t) < len(m) and m[: len(t)] == t):
+                    targets.add(t)
+                    break
+        graph[m] = targets
+    return graph
+
+
+def cycles(graph: dict) -> list:
+    found, state, stack = [], {}, []
+
+    def visit(v):
+        state[v] = 1
+        stack.append(v)
+        for w in sorted(graph.get(v, ())):
+            if state.get(w) == 1:
+                found.append(stack[stack.index(w):] + [w])
+            elif w not in state:
+                visit(w)
+        stack.pop()
+        state[v] = 2
+
+    for v in sorted(graph):
+        if v not in state:
+            visit(v)
+    return found
+
+
+def main() -> int:
+    bad = 0
+    for f in sorted(ROOT.glob("*/**/*.rs")):
+        if "target" in f.parts:
+            continue
+        n = sum(1 for _ in f.open())
+        if n > MAX_LINES:
+            print(f"{f.relative_to(ROOT)}: {n} lines (at most {MAX_LINES})")
+            bad = 1
+    print("crate graph (normal dependencies):")
+    for c in CRATES:
+        toml = (ROOT / c / "Cargo.toml").read_text()
+        deps = toml.split("[dependencies]")[1].split("\n[")[0]
+        local = [d for d in CRATES if re.search(rf"^{re.escape(d)}(\.workspace| =)", deps, re.M)]
+        print(f"  {c} -> {', '.join(local) or '(none)'}")
+    for c in CRATES:
+        g = edges(ROOT / c / "src")
+        for cyc in cycles(g):
+            print(f"{c}: import circle " + " -> ".join("::".join(m) or "lib" for m in cyc))
+            bad = 1
+    tree = subprocess.run(
+        ["cargo", "tree", "-p", "autopilot", "-e", "normal", "--prefix", "none"],
+        cwd=ROOT, capture_output=True, text=True,
+    )
+    if tree.returncode != 0 or re.search(r"^plotters ", tree.stdout, re.M):
+        print("the autopilot crate builds plotters (or cargo tree failed)")
+        bad = 1
+    print("layout: " + ("VIOLATIONS" if bad else "ok"))
+    return bad
+
+
+if __name__ == "__main__":
+    sys.exit(main())
