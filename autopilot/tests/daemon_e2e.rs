@@ -2,22 +2,15 @@
 //! thread of this test) on TCP, a rust-mavlink ground station on the daemon's TCP port.
 #![allow(deprecated)] // SET_MODE is what ground stations still send
 
-use std::io::{BufRead, BufReader, Write};
-use std::net::TcpStream;
-use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
+use std::process::Command;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use mavlink::MavlinkReader;
 use mavlink::dialects::common::{self as mav, MavCmd, MavMessage, MavModeFlag, MavResult};
 
-fn config(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../config")
-        .join(rel)
-}
+mod process;
+use process::{Daemon, Peer, config};
 
 struct Plant {
     stop: Arc<AtomicBool>,
@@ -63,113 +56,21 @@ impl Drop for Plant {
     }
 }
 
-struct Daemon {
-    child: Child,
-    port: u16,
-}
-
-impl Daemon {
-    fn start(plant_port: u16) -> Daemon {
-        let state =
-            std::env::temp_dir().join(format!("e2e-state-{}-{plant_port}", std::process::id()));
-        let mut child = Command::new(env!("CARGO_BIN_EXE_autopilot"))
-            .arg("--config")
-            .arg(config("autopilot.toml"))
-            .args(["--plant", &format!("tcpout:127.0.0.1:{plant_port}")])
-            .args(["--gcs", "tcpin:127.0.0.1:0"])
-            .arg("--state-dir")
-            .arg(&state)
-            .env("RUST_LOG", "warn")
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        let mut line = String::new();
-        BufReader::new(child.stdout.take().unwrap())
-            .read_line(&mut line)
-            .unwrap();
-        let port = line.trim().rsplit(':').next().unwrap().parse().unwrap();
-        Daemon { child, port }
-    }
-}
-
-impl Drop for Daemon {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-struct Gcs {
-    reader: MavlinkReader<TcpStream>,
-    writer: TcpStream,
-    seq: u8,
-}
-
-impl Gcs {
-    fn connect(port: u16) -> Gcs {
-        let s = TcpStream::connect(("127.0.0.1", port)).unwrap();
-        s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
-        Gcs {
-            reader: MavlinkReader::new(s.try_clone().unwrap()),
-            writer: s,
-            seq: 0,
-        }
-    }
-
-    fn send(&mut self, msg: &MavMessage) {
-        let f = link::frame(255, 190, self.seq, msg);
-        self.seq = self.seq.wrapping_add(1);
-        self.writer.write_all(&f).unwrap();
-    }
-
-    fn wait<T>(&mut self, secs: f64, mut f: impl FnMut(&MavMessage) -> Option<T>) -> Option<T> {
-        let end = Instant::now() + Duration::from_secs_f64(secs);
-        while Instant::now() < end {
-            if let Ok((_, m)) = self.reader.read_any_message::<MavMessage>() {
-                if let Some(t) = f(&m) {
-                    return Some(t);
-                }
-            }
-        }
-        None
-    }
-
-    fn command(&mut self, cmd: MavCmd, p: [f32; 7], target_system: u8) -> Option<MavResult> {
-        self.send(&MavMessage::COMMAND_LONG(mav::COMMAND_LONG_DATA {
-            param1: p[0],
-            param2: p[1],
-            param3: p[2],
-            param4: p[3],
-            param5: p[4],
-            param6: p[5],
-            param7: p[6],
-            command: cmd,
-            target_system,
-            target_component: 1,
-            confirmation: 0,
-        }));
-        self.wait(2.0, |m| match m {
-            MavMessage::COMMAND_ACK(a) if a.command == cmd => Some(a.result),
-            _ => None,
-        })
-    }
-
-    fn mode(&mut self) -> u32 {
-        self.wait(3.0, |m| match m {
-            MavMessage::HEARTBEAT(h) => Some(h.custom_mode),
-            _ => None,
-        })
-        .unwrap()
-    }
+/// The custom mode of the next HEARTBEAT.
+fn mode(g: &mut Peer) -> u32 {
+    g.wait(3.0, |m| match m {
+        MavMessage::HEARTBEAT(h) => Some(h.custom_mode),
+        _ => None,
+    })
+    .unwrap()
 }
 
 #[test]
 fn commands_are_acknowledged_as_the_spec_says() {
     let plant = Plant::start();
-    let d = Daemon::start(plant.port);
-    let mut g = Gcs::connect(d.port);
-    assert_eq!(g.mode(), 19, "MANUAL at start");
+    let d = Daemon::start(&format!("tcpout:127.0.0.1:{}", plant.port));
+    let mut g = Peer::gcs(d.gcs_port);
+    assert_eq!(mode(&mut g), 19, "MANUAL at start");
     // Capabilities.
     let caps = {
         g.send(&MavMessage::COMMAND_LONG(mav::COMMAND_LONG_DATA {
@@ -217,10 +118,8 @@ fn commands_are_acknowledged_as_the_spec_says() {
         None
     );
     // Garbage and a frame with a broken checksum on the link do not hurt.
-    g.writer.write_all(&[0x00, 0x13, 0x37, 0x42]).unwrap();
-    g.writer
-        .write_all(&[0xFD, 2, 0, 0, 0, 255, 190, 0, 0, 0, 9, 9, 0xAB, 0xCD])
-        .unwrap();
+    g.send_raw(&[0x00, 0x13, 0x37, 0x42]);
+    g.send_raw(&[0xFD, 2, 0, 0, 0, 255, 190, 0, 0, 0, 9, 9, 0xAB, 0xCD]);
     // Wait for the estimate, then modes by COMMAND_INT (NAV_LAND) and by SET_MODE.
     std::thread::sleep(Duration::from_millis(800));
     g.send(&MavMessage::COMMAND_INT(mav::COMMAND_INT_DATA {

@@ -9,11 +9,7 @@
 //! and the null-space probe.
 #![allow(deprecated)] // SET_MODE-era commands are still what ground stations send
 
-use std::io::Write;
-use std::net::{TcpListener, TcpStream};
-use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use std::net::TcpListener;
 
 use autopilot::daemon::io::Measurement;
 use autopilot::daemon::wire::inbound::measurement;
@@ -22,10 +18,12 @@ use control::control_loop::{Detection, Manual};
 use control::gate::{Gate, Verdict};
 use control::{ControlLoop, Estimate};
 use guidance::shaper::{Limits, Shaper};
-use mavlink::MavlinkReader;
 use mavlink::dialects::common::{self as mav, MavCmd, MavMessage, MavModeFlag, MavResult};
 use model::{Vector4, Vector6, wrap_angle};
 use plant_sim::{Plant, Scenario, Sensor};
+
+mod process;
+use process::{Daemon, Peer, config};
 
 /// Seconds of vehicle time flown.
 const DURATION: f64 = 25.0;
@@ -34,10 +32,9 @@ const ARM_AT: f64 = 3.0;
 /// POSHOLD's custom mode (ArduSub's numbering).
 const POSHOLD: f32 = 16.0;
 
-fn config(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../config")
-        .join(rel)
+/// COMMAND_LONG parameters with the first two given.
+fn arg2(a: f32, b: f32) -> [f32; 7] {
+    [a, b, 0.0, 0.0, 0.0, 0.0, 0.0]
 }
 
 /// The in-process loop, stepped as the daemon steps its own on clean measurements.
@@ -135,83 +132,6 @@ impl Replica {
     }
 }
 
-struct Daemon(Child);
-
-impl Drop for Daemon {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-struct Link {
-    reader: MavlinkReader<TcpStream>,
-    writer: TcpStream,
-    seq: u8,
-}
-
-impl Link {
-    fn new(s: TcpStream) -> Link {
-        s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
-        s.set_nodelay(true).unwrap();
-        Link {
-            reader: MavlinkReader::new(s.try_clone().unwrap()),
-            writer: s,
-            seq: 0,
-        }
-    }
-
-    fn send(&mut self, sys: u8, comp: u8, msg: &MavMessage) {
-        let f = link::frame(sys, comp, self.seq, msg);
-        self.seq = self.seq.wrapping_add(1);
-        self.writer.write_all(&f).unwrap();
-    }
-
-    fn wait<T>(&mut self, secs: f64, mut f: impl FnMut(&MavMessage) -> Option<T>) -> T {
-        let end = Instant::now() + Duration::from_secs_f64(secs);
-        while Instant::now() < end {
-            if let Ok((_, m)) = self.reader.read_any_message::<MavMessage>() {
-                if let Some(t) = f(&m) {
-                    return t;
-                }
-            }
-        }
-        panic!("no answer within {secs} s");
-    }
-
-    fn command(&mut self, cmd: MavCmd, p: [f32; 2]) -> MavResult {
-        self.send(
-            255,
-            190,
-            &MavMessage::COMMAND_LONG(mav::COMMAND_LONG_DATA {
-                param1: p[0],
-                param2: p[1],
-                command: cmd,
-                target_system: 1,
-                target_component: 1,
-                ..Default::default()
-            }),
-        );
-        self.wait(2.0, |m| match m {
-            MavMessage::COMMAND_ACK(a) if a.command == cmd => Some(a.result),
-            _ => None,
-        })
-    }
-
-    fn heartbeat(&mut self) {
-        self.send(
-            255,
-            190,
-            &MavMessage::HEARTBEAT(mav::HEARTBEAT_DATA {
-                mavtype: mav::MavType::MAV_TYPE_GCS,
-                autopilot: mav::MavAutopilot::MAV_AUTOPILOT_INVALID,
-                mavlink_version: 3,
-                ..Default::default()
-            }),
-        );
-    }
-}
-
 #[test]
 fn the_daemon_over_mavlink_gives_the_in_process_loops_thrusts() {
     let cfg = AutopilotConfig::load(&config("autopilot.toml")).unwrap();
@@ -224,52 +144,27 @@ fn the_daemon_over_mavlink_gives_the_in_process_loops_thrusts() {
 
     let plant_port = TcpListener::bind("127.0.0.1:0").unwrap();
     let port = plant_port.local_addr().unwrap().port();
-    let state = std::env::temp_dir().join(format!("loop-eq-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&state);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_autopilot"))
-        .arg("--config")
-        .arg(config("autopilot.toml"))
-        .args(["--plant", &format!("tcpout:127.0.0.1:{port}")])
-        .args(["--gcs", "tcpin:127.0.0.1:0"])
-        .arg("--state-dir")
-        .arg(&state)
-        .env("RUST_LOG", "warn")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    std::io::BufRead::read_line(
-        &mut std::io::BufReader::new(child.stdout.take().unwrap()),
-        &mut line,
-    )
-    .unwrap();
-    let _daemon = Daemon(child);
-    let gcs_port: u16 = line.trim().rsplit(':').next().unwrap().parse().unwrap();
-    let mut plant_link = Link::new(plant_port.accept().unwrap().0);
-    let mut gcs = Link::new(TcpStream::connect(("127.0.0.1", gcs_port)).unwrap());
+    let daemon = Daemon::start(&format!("tcpout:127.0.0.1:{port}"));
+    let mut plant_link = Peer::on(plant_port.accept().unwrap().0, (1, 197));
+    let mut gcs = Peer::gcs(daemon.gcs_port);
     gcs.heartbeat();
     // The null-space probe on, so that its path is compared too.
     let mut id = [0u8; 16];
     id[..8].copy_from_slice(b"FD_PROBE");
-    gcs.send(
-        255,
-        190,
-        &MavMessage::PARAM_SET(mav::PARAM_SET_DATA {
-            param_value: 8.0,
-            target_system: 1,
-            target_component: 1,
-            param_id: id.into(),
-            param_type: mav::MavParamType::MAV_PARAM_TYPE_REAL32,
-        }),
-    );
+    gcs.send(&MavMessage::PARAM_SET(mav::PARAM_SET_DATA {
+        param_value: 8.0,
+        target_system: 1,
+        target_component: 1,
+        param_id: id.into(),
+        param_type: mav::MavParamType::MAV_PARAM_TYPE_REAL32,
+    }));
     let probe = gcs.wait(2.0, |m| match m {
         MavMessage::PARAM_VALUE(p) if p.param_id.to_str().is_ok_and(|s| s == "FD_PROBE") => {
             Some(p.param_value)
         }
         _ => None,
     });
-    assert_eq!(probe, 8.0);
+    assert_eq!(probe, Some(8.0));
     let mut replica = Replica::new(&cfg);
     replica.control.set_detection(
         replica.control.detection(),
@@ -283,10 +178,10 @@ fn the_daemon_over_mavlink_gives_the_in_process_loops_thrusts() {
     let (mut armed_steps, mut declarations) = (0, 0);
     for k in 0..n {
         if k == (ARM_AT / h) as usize {
-            let r = gcs.command(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, POSHOLD]);
-            assert_eq!(r, MavResult::MAV_RESULT_ACCEPTED, "POSHOLD");
-            let r = gcs.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0]);
-            assert_eq!(r, MavResult::MAV_RESULT_ACCEPTED, "arming");
+            let r = gcs.command(MavCmd::MAV_CMD_DO_SET_MODE, arg2(1.0, POSHOLD), 1);
+            assert_eq!(r, Some(MavResult::MAV_RESULT_ACCEPTED), "POSHOLD");
+            let r = gcs.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, arg2(1.0, 0.0), 1);
+            assert_eq!(r, Some(MavResult::MAV_RESULT_ACCEPTED), "arming");
         }
         if k % 1000 == 0 {
             gcs.heartbeat();
@@ -298,14 +193,16 @@ fn the_daemon_over_mavlink_gives_the_in_process_loops_thrusts() {
             sigma: sensor.sigma(),
         };
         let odometry = plant_sim::bridge::odometry(&sent);
-        plant_link.send(1, 197, &odometry);
-        let (commands, armed) = plant_link.wait(5.0, |m| match m {
-            MavMessage::HIL_ACTUATOR_CONTROLS(a) if a.time_usec == time_usec => Some((
-                a.controls,
-                a.mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
-            )),
-            _ => None,
-        });
+        plant_link.send(&odometry);
+        let (commands, armed) = plant_link
+            .wait(5.0, |m| match m {
+                MavMessage::HIL_ACTUATOR_CONTROLS(a) if a.time_usec == time_usec => Some((
+                    a.controls,
+                    a.mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
+                )),
+                _ => None,
+            })
+            .expect("the daemon answers every measurement");
         let MavMessage::ODOMETRY(o) = &odometry else {
             unreachable!()
         };
@@ -328,7 +225,6 @@ fn the_daemon_over_mavlink_gives_the_in_process_loops_thrusts() {
         let f = Vector6::from_fn(|j, _| cfg.frame.thrust_of_command(j, f64::from(commands[j])));
         plant.advance(h, &f);
     }
-    let _ = std::fs::remove_dir_all(&state);
     assert!(
         armed_steps as f64 * h > DURATION - ARM_AT - 0.5,
         "armed {armed_steps} steps"
