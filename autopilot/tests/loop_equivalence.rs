@@ -12,6 +12,7 @@
 use std::net::TcpListener;
 
 use autopilot::daemon::io::Measurement;
+use autopilot::daemon::targets::shaper_limits;
 use autopilot::daemon::wire::inbound::measurement;
 use autopilot::daemon::{AutopilotConfig, DaemonConfig};
 use control::control_loop::{Detection, Manual};
@@ -54,26 +55,10 @@ impl Replica {
             enabled: cfg.file.fdi.enabled,
             reallocate: cfg.file.fdi.reallocate,
         };
-        let r = &cfg.file.reference;
         Replica {
             gate: Gate::new(cfg.file.navigation.gate()),
             control: ControlLoop::new(&spec, cfg.vehicle, &cfg.frame, Some((cfg.fdi, detection))),
-            limits: Limits {
-                bandwidth: r.bandwidth,
-                speed: [
-                    r.max_speed_xy,
-                    r.max_speed_xy,
-                    r.max_speed_z,
-                    r.max_yaw_rate,
-                ],
-                accel: [
-                    r.max_accel_xy,
-                    r.max_accel_xy,
-                    r.max_accel_z,
-                    r.max_yaw_accel,
-                ],
-                jerk: [r.max_jerk, r.max_jerk, r.max_jerk, 2.0 * r.max_yaw_accel],
-            },
+            limits: shaper_limits(&cfg.file.reference),
             shaper: None,
             last: None,
             armed: false,

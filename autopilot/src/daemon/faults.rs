@@ -3,7 +3,6 @@
 
 use model::Vector6;
 
-use control::control_loop::Detection;
 use control::fdi::{Diagnosis, Kind, names};
 
 use super::core::Autopilot;
@@ -45,12 +44,12 @@ pub fn text(d: &Diagnosis) -> (Severity, String) {
 impl Autopilot {
     /// Whether a thruster is believed faulty.
     pub fn fault_active(&self) -> bool {
-        self.control.fault_active()
+        self.nav.fault_active()
     }
 
     /// The effectiveness believed for each thruster (0..1).
     pub fn thruster_effectiveness(&self) -> Vector6 {
-        self.control.effectiveness()
+        self.nav.effectiveness()
     }
 
     /// An operator's reset (FD_RESET) takes effect before the next step: every
@@ -61,9 +60,7 @@ impl Autopilot {
         }
         self.settings.fdi.reset = false;
         let was = self.fault_active();
-        if self.control.reset_faults() {
-            self.axis_limits = super::core::axis_limits(self.control.allocator());
-        }
+        self.nav.reset_faults();
         if was {
             self.say(
                 Severity::Notice,
@@ -75,27 +72,9 @@ impl Autopilot {
     /// The detector's declarations of the last step, as STATUSTEXT; the wrench limits
     /// follow the allocation.
     pub(super) fn report_faults(&mut self) {
-        let mut any = false;
-        while let Some(d) = self.control.poll_event() {
+        while let Some(d) = self.nav.poll_fault() {
             let (severity, text) = text(&d);
             self.say(severity, text);
-            any = true;
-        }
-        if any {
-            self.axis_limits = super::core::axis_limits(self.control.allocator());
-        }
-    }
-
-    /// The detector's settings (FD_*) into the loop; the wrench limits follow the
-    /// allocation.
-    pub(super) fn apply_detection(&mut self) {
-        let s = self.settings.fdi;
-        let detection = Detection {
-            enabled: s.enabled,
-            reallocate: s.reallocate,
-        };
-        if self.control.set_detection(detection, s.threshold, s.probe) {
-            self.axis_limits = super::core::axis_limits(self.control.allocator());
         }
     }
 }

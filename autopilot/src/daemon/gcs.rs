@@ -8,6 +8,7 @@ use model::wrap_angle;
 
 use super::commands::{AckResult, CachedAck, Command, CommandRequest, Message};
 use super::core::Autopilot;
+use super::denial::Denial;
 use super::io::{Dest, GcsInput, LinkId, Out, Severity};
 use super::modes::FlightMode;
 use super::telemetry::OnDemand;
@@ -23,9 +24,7 @@ impl Autopilot {
         }
         match input {
             GcsInput::Heartbeat { gcs: true } => {
-                self.gcs_heartbeat = Some(now);
-                if self.gcs_failsafe {
-                    self.gcs_failsafe = false;
+                if self.failsafes.gcs_heard(now) {
                     self.say(Severity::Notice, "GCS heartbeat back: failsafe cleared");
                 }
             }
@@ -39,7 +38,7 @@ impl Autopilot {
                 let result = if custom {
                     self.set_mode(custom_mode)
                 } else {
-                    Err("only custom (ArduSub) modes are supported".into())
+                    Err(Denial::NotCustomMode)
                 };
                 let result = self.deny_with_reason("Mode change", result);
                 self.send(
@@ -52,10 +51,7 @@ impl Autopilot {
                 );
             }
             GcsInput::Setpoint(sp) => self.handle_setpoint(&sp),
-            GcsInput::Sticks(s) => {
-                self.sticks = s;
-                self.sticks_at = Some(now);
-            }
+            GcsInput::Sticks(s) => self.guidance.sticks(s, now),
             GcsInput::ParamRequestList => {
                 if let Err(since) = self.telemetry.on_demand(OnDemand::ParamList, now) {
                     self.say(
@@ -88,10 +84,12 @@ impl Autopilot {
                 }
             }
             GcsInput::ParamSet { id, value } => {
-                match self
-                    .params
-                    .set(&mut self.settings, &id, f64::from(value), self.armed)
-                {
+                match self.params.set(
+                    &mut self.settings,
+                    &id,
+                    f64::from(value),
+                    self.failsafes.armed(),
+                ) {
                     Ok(i) => {
                         self.apply_settings();
                         self.persist = true;
@@ -136,7 +134,7 @@ impl Autopilot {
         }
     }
 
-    fn deny_with_reason(&mut self, what: &str, r: Result<(), String>) -> AckResult {
+    fn deny_with_reason(&mut self, what: &str, r: Result<(), Denial>) -> AckResult {
         match r {
             Ok(()) => AckResult::Accepted,
             Err(reason) => {
@@ -171,8 +169,7 @@ impl Autopilot {
                 self.deny_with_reason("Arming", r)
             }
             Command::ArmDisarm { arm: false, .. } => {
-                if self.armed {
-                    self.armed = false;
+                if self.failsafes.disarm() {
                     self.say(Severity::Info, "Disarmed");
                 }
                 AckResult::Accepted
@@ -180,7 +177,7 @@ impl Autopilot {
             Command::SetMode { custom_mode } => {
                 let r = match custom_mode {
                     Some(n) => self.set_mode(n),
-                    None => Err("only custom (ArduSub) modes are supported".into()),
+                    None => Err(Denial::NotCustomMode),
                 };
                 self.deny_with_reason("Mode change", r)
             }
@@ -202,7 +199,9 @@ impl Autopilot {
             Command::RequestMessage { message } => {
                 let what = match message {
                     Some(Message::Stream(s)) => Some(OnDemand::Stream(s)),
-                    Some(Message::Origin) if self.origin.is_some() => Some(OnDemand::Origin),
+                    Some(Message::Origin) if self.missions.origin().is_some() => {
+                        Some(OnDemand::Origin)
+                    }
                     Some(Message::Version) => Some(OnDemand::Version),
                     _ => None,
                 };
@@ -221,7 +220,7 @@ impl Autopilot {
                     let r = self
                         .telemetry
                         .set_interval(s, interval_us, now)
-                        .map_err(|e| format!("message {id}: {}", e.0));
+                        .map_err(|e| Denial::Interval { id, reason: e.0 });
                     self.deny_with_reason("Message interval", r)
                 }
                 None => AckResult::Unsupported,
@@ -239,7 +238,7 @@ impl Autopilot {
                 self.deny_with_reason("DO_CHANGE_SPEED", r)
             }
             Command::Malformed { ref command, bad } => {
-                self.deny_with_reason(command, Err(bad.to_string()))
+                self.deny_with_reason(command, Err(Denial::BadParam(bad)))
             }
             Command::Unsupported => AckResult::Unsupported,
         };
@@ -260,11 +259,10 @@ impl Autopilot {
         if let Err(since) = self.telemetry.on_demand(what, now) {
             return self.deny_with_reason(
                 "REQUEST_MESSAGE",
-                Err(format!(
-                    "sent {} ms ago (at most every {} ms)",
-                    since.as_millis(),
-                    what.gap().as_millis()
-                )),
+                Err(Denial::TooSoon {
+                    since,
+                    gap: what.gap(),
+                }),
             );
         }
         match what {
@@ -282,43 +280,39 @@ impl Autopilot {
         AckResult::Accepted
     }
 
-    /// Arms after the pre-arm checks (plant link alive, estimate converged), unless forced.
-    pub fn arm(&mut self, force: bool, now: Duration) -> Result<(), String> {
-        if self.armed {
+    /// Arms at wall time `now` after the pre-arm checks (plant link alive, estimate
+    /// converged), unless forced: the GCS failsafe and the EMERGENCY latch clear, the law
+    /// restarts and the current mode is entered afresh.
+    pub fn arm(&mut self, force: bool, now: Duration) -> Result<(), Denial> {
+        if self.failsafes.armed() {
             return Ok(());
         }
         if !force {
-            if self.last.is_none() || self.plant_lost {
-                return Err("plant link down (no measurements)".into());
+            if !self.nav.has_measurement() || self.failsafes.plant_lost() {
+                return Err(Denial::PlantLinkDown);
             }
             if !self.estimate_converged() {
-                return Err("estimate not converged".into());
+                return Err(Denial::NotConverged);
             }
         }
-        self.armed = true;
-        self.armed_at = now;
-        self.gcs_failsafe = false;
-        self.emergency = false;
-        self.control.restart_law(self.vehicle_time());
+        self.failsafes.arm(now);
         let t = self.vehicle_time();
-        self.enter_mode(self.mode, t);
+        self.nav.restart_law(t);
+        self.enter_mode(self.mode(), t);
         self.say(Severity::Info, "Armed");
         Ok(())
     }
 
     /// Switches to ArduSub custom mode `n`.
-    pub fn set_mode(&mut self, n: u32) -> Result<(), String> {
-        let mode = FlightMode::from_custom_mode(n).ok_or_else(|| format!("unknown mode {n}"))?;
-        if mode == FlightMode::Auto && self.exec.is_none() {
-            return Err("AUTO needs a mission: none is stored".into());
+    pub fn set_mode(&mut self, n: u32) -> Result<(), Denial> {
+        let mode = FlightMode::from_custom_mode(n).ok_or(Denial::UnknownMode(n))?;
+        if mode == FlightMode::Auto && !self.missions.has_mission() {
+            return Err(Denial::AutoWithoutMission);
         }
-        if mode != FlightMode::Manual && self.last_out.is_none() {
-            return Err(format!(
-                "{} needs a position estimate: no measurement yet",
-                mode.name()
-            ));
+        if mode != FlightMode::Manual && self.nav.last_output().is_none() {
+            return Err(Denial::NeedsEstimate(mode));
         }
-        if mode != self.mode {
+        if mode != self.mode() {
             let t = self.vehicle_time();
             self.enter_mode(mode, t);
         }
@@ -327,14 +321,14 @@ impl Autopilot {
 
     /// MAV_CMD_MISSION_START: AUTO from item `first`, or from the current item when
     /// `first` is 0 (a finished mission starts over).
-    fn mission_start(&mut self, first: u16) -> Result<(), String> {
-        if self.exec.is_none() {
-            return Err("no mission stored".into());
+    fn mission_start(&mut self, first: u16) -> Result<(), Denial> {
+        if !self.missions.has_mission() {
+            return Err(Denial::NoMission);
         }
         if first >= 1 {
             self.set_mission_current(first, false)?;
         }
-        if self.mode == FlightMode::Auto {
+        if self.mode() == FlightMode::Auto {
             let t = self.vehicle_time();
             self.resume_mission(t);
             Ok(())
@@ -343,28 +337,29 @@ impl Autopilot {
         }
     }
 
+    /// MAV_CMD_CONDITION_YAW: the heading target turns to `angle_deg` (deg; absolute,
+    /// the shortest way, or `relative` to the current target in `direction`).
     fn condition_yaw(
         &mut self,
         angle_deg: f64,
         direction: f64,
         relative: bool,
-    ) -> Result<(), String> {
+    ) -> Result<(), Denial> {
         if !angle_deg.is_finite() || !direction.is_finite() {
-            return Err("angle is not a number".into());
+            return Err(Denial::AngleNotANumber);
         }
-        if !self.mode.controlled()[3] {
-            return Err(format!("{} does not hold heading", self.mode.name()));
+        if !self.mode().controlled()[3] {
+            return Err(Denial::NoHeadingHold(self.mode()));
         }
         let t = self.vehicle_time();
-        let shaper = self.shaper.as_mut().ok_or("no position estimate yet")?;
-        let current = shaper.target(3).at(t)[0];
+        let [current, ..] = self.guidance.target(3, t).ok_or(Denial::NoReference)?;
         let a = angle_deg.to_radians();
         let target = if relative {
             current + if direction < 0.0 { -a.abs() } else { a.abs() }
         } else {
             current + wrap_angle(a - current)
         };
-        shaper.set_target(3, t, Target::hold(target, t));
+        self.guidance.set_target(3, t, Target::hold(target, t));
         Ok(())
     }
 }

@@ -4,7 +4,8 @@
 //!
 //! * A refused measurement is counted (`Gate::counts`, NAMED_VALUE_FLOAT `NAV_REJ`),
 //!   clears the SYS_STATUS sensor-health bit for a second, and is reported by a
-//!   STATUSTEXT at most once per [`REPORT_EVERY`] seconds of vehicle time.
+//!   STATUSTEXT at most once per
+//!   [`REPORT_EVERY`](super::navigation::REPORT_EVERY) seconds of vehicle time.
 //! * A position jump the gate takes as the sensor's new truth shifts the estimate; AUTO
 //!   and GUIDED, whose targets were in the old frame, become POSHOLD; every mode's
 //!   reference restarts from the shifted estimate, so the vehicle holds where it is.
@@ -22,23 +23,10 @@ use super::core::Autopilot;
 use super::io::{Actuation, BadMeasurement, Severity};
 use super::modes::FlightMode;
 
-/// Fewest seconds of vehicle time between two STATUSTEXTs about refused measurements.
-pub const REPORT_EVERY: f64 = 5.0;
-
-/// How long a refusal clears the sensor-health bit (s of vehicle time).
-pub const UNHEALTHY_FOR: f64 = 1.0;
-
 impl Autopilot {
     /// Counts and reports a refused measurement.
     pub(super) fn refused(&mut self, why: Refusal) {
-        let t = self.gate.time();
-        if self
-            .refusal_reported
-            .is_none_or(|at| t - at >= REPORT_EVERY || t < at)
-        {
-            self.refusal_reported = Some(t);
-            let c = self.gate.counts();
-            let n = c.refused_time + c.refused_value + self.bad_measurements;
+        if let Some(n) = self.nav.refusal_report_due() {
             self.say(
                 Severity::Warning,
                 format!("Measurement refused: {why} ({n})"),
@@ -54,18 +42,18 @@ impl Autopilot {
         e: BadMeasurement,
         time_usec: u64,
     ) -> Option<Actuation> {
-        self.bad_measurements += 1;
+        self.nav.count_bad_measurement();
         self.refused(match e {
             BadMeasurement::NotFinite => Refusal::NotFinite,
             BadMeasurement::Frame => Refusal::Frame,
         });
-        self.hold_answer(time_usec)
+        self.nav.hold_answer(time_usec)
     }
 
     /// The position sensor jumped by `d` (m, rad) for good: the estimate follows it and
     /// the vehicle holds where it is.
     pub(super) fn position_jumped(&mut self, t: f64, d: &Vector4) {
-        self.control.shift(t, d);
+        self.nav.shift(t, d);
         let horizontal = d[0].hypot(d[1]);
         self.say(
             Severity::Critical,
@@ -76,10 +64,7 @@ impl Autopilot {
                 d[2].clamp(-9999.0, 9999.0) + 0.0
             ),
         );
-        if let Some(out) = &mut self.last_out {
-            out.estimate.pos += d;
-        }
-        let mode = match self.mode {
+        let mode = match self.mode() {
             FlightMode::Auto | FlightMode::Guided => FlightMode::PosHold,
             m => m,
         };
@@ -96,10 +81,7 @@ impl Autopilot {
     /// non-finite estimate, is never sent.
     pub(super) fn guard(&mut self, act: Actuation) -> Actuation {
         let bad_command = act.commands.iter().any(|c| !c.is_finite() || c.abs() > 1.0);
-        let e = self.control.estimate();
-        let bad_estimate = [e.pos, e.vel, e.disturbance, e.bandwidth]
-            .iter()
-            .any(|v| v.iter().any(|x| !x.is_finite()));
+        let bad_estimate = !self.nav.estimate_finite();
         if !bad_command && !bad_estimate {
             return act;
         }
@@ -119,9 +101,8 @@ impl Autopilot {
     /// estimate restarts.
     pub(super) fn trip(&mut self, reason: String) {
         let text = format!("{reason}: thrusters off, disarmed");
-        self.armed = false;
+        self.failsafes.trip();
         self.forget_estimate();
-        self.emergency = true;
         self.say(Severity::Critical, text);
     }
 }

@@ -3,36 +3,51 @@
 //!
 //! * [`io`], [`commands`]: the daemon's own vocabulary (measurements, actuations,
 //!   ground-station inputs and commands, outputs), without MAVLink;
-//! * [`core`], [`step`], [`gcs`], [`setpoints`], [`missions`], [`streams`],
-//!   [`integrity`], [`faults`]: the logic (`core` holds the [`Autopilot`], the others
-//!   are its `impl` blocks), pure: time as arguments, outputs polled, only the
-//!   vocabulary in and out;
+//! * [`core`]: the [`Autopilot`], pure (time as arguments, outputs polled, only the
+//!   vocabulary in and out): a router over sub-states that own their fields and keep
+//!   their invariants, and do not know the `Autopilot`:
+//!   * [`navigation`]: the control loop, the measurement gate, the measurement times,
+//!     the convergence check, the last outputs;
+//!   * [`targets`]: the reference shaper, the setpoint stream, the sticks;
+//!   * [`failsafe`]: armed, EMERGENCY, the plant-link and GCS-heartbeat failsafes;
+//!   * [`mission_state`]: the mission protocol, the executor, the origin;
+//!   * [`outbox`]: the output queue and the STATUSTEXT budget;
+//! * [`step`], [`gcs`], [`setpoints`], [`missions`], [`streams`], [`integrity`],
+//!   [`faults`]: the [`Autopilot`]'s `impl` blocks, the handlers that route one input
+//!   through the sub-states; [`denial`]: why a request is refused; [`setpoint_check`]:
+//!   a setpoint against the limits;
 //! * [`wire`]: every conversion between MAVLink messages and the vocabulary;
-//! * [`telemetry`], [`params`], [`limits`], [`modes`], [`stats`], [`statustext`],
-//!   [`config`]: the parts;
+//! * [`telemetry`], [`params`], [`limits`], [`modes`], [`stats`], [`config`],
+//!   [`validation`]: the parts;
 //! * [`run`], [`links`], [`plant`], [`persist`]: the I/O edge (tokio, sockets, frames,
 //!   files, the loop's timing).
 
 pub mod commands;
 pub mod config;
 pub mod core;
+pub mod denial;
+pub mod failsafe;
 pub mod faults;
 pub mod gcs;
 pub mod integrity;
 pub mod io;
 pub mod limits;
 pub mod links;
+pub mod mission_state;
 pub mod missions;
 pub mod modes;
+pub mod navigation;
+pub mod outbox;
 pub mod params;
 pub mod persist;
 pub mod plant;
 pub mod run;
+pub mod setpoint_check;
 pub mod setpoints;
 pub mod stats;
-pub mod statustext;
 pub mod step;
 pub mod streams;
+pub mod targets;
 pub mod telemetry;
 pub mod validation;
 pub mod wire;

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde::de::DeserializeOwned;
 
-use super::missions::Stored;
+use super::mission_state::Stored;
 
 /// The default state directory: `$XDG_DATA_HOME/auv-autopilot`, else
 /// `$HOME/.local/share/auv-autopilot`, else `./state`.

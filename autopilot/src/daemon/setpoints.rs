@@ -4,15 +4,16 @@
 use model::wrap_angle;
 
 use super::core::Autopilot;
+use super::denial::Denial;
 use super::io::{Setpoint, Severity};
-use super::limits::{SetpointBounds, check_setpoint};
 use super::modes::FlightMode;
+use super::setpoint_check::{SetpointBounds, check_setpoint};
 use guidance::shaper::Target;
 
 impl Autopilot {
     /// MAV_CMD_DO_CHANGE_SPEED: REF_VEL_XY (types 0, 1) or REF_VEL_Z (2, 3), within the
     /// vehicle's top speed; -1 changes nothing.
-    pub(super) fn change_speed(&mut self, kind: u32, speed: f64) -> Result<(), String> {
+    pub(super) fn change_speed(&mut self, kind: u32, speed: f64) -> Result<(), Denial> {
         if speed == -1.0 {
             return Ok(());
         }
@@ -20,18 +21,14 @@ impl Autopilot {
         let (axis, top) = match kind {
             0 | 1 => ("horizontal", l.top_speed_xy),
             2 | 3 => ("vertical", l.top_speed_z),
-            k => return Err(format!("speed type {k} is unknown")),
+            k => return Err(Denial::UnknownSpeedType(k)),
         };
         if !(speed.is_finite() && speed >= 1e-3) {
-            return Err(format!(
-                "{speed} m/s is not a speed (>= 0.001, or -1 for no change)"
-            ));
+            return Err(Denial::NotASpeed(speed));
         }
         let max = top.min(100.0);
         if speed > max {
-            return Err(format!(
-                "{speed} m/s is above the top {axis} speed {max} m/s"
-            ));
+            return Err(Denial::AboveTopSpeed { speed, axis, max });
         }
         match kind {
             0 | 1 => self.settings.reference.max_speed_xy = speed,
@@ -50,14 +47,14 @@ impl Autopilot {
             speed: [r.max_speed_xy, r.max_speed_xy, r.max_speed_z],
             accel: [r.max_accel_xy, r.max_accel_xy, r.max_accel_z],
             yaw_rate: r.max_yaw_rate,
-            horizon: (self.mode == FlightMode::Guided).then_some(self.settings.setpoints.timeout),
+            horizon: (self.mode() == FlightMode::Guided).then_some(self.settings.setpoints.timeout),
         }
     }
 
     /// SET_POSITION_TARGET_LOCAL_NED in GUIDED (every axis) and ALT_HOLD (z and yaw):
     /// the whole message is checked ([`check_setpoint`]) before any axis changes.
     pub(super) fn handle_setpoint(&mut self, sp: &Setpoint) {
-        let axes: [bool; 4] = match self.mode {
+        let axes: [bool; 4] = match self.mode() {
             FlightMode::Guided => [true; 4],
             FlightMode::AltHold => [false, false, true, true],
             _ => return,
@@ -72,11 +69,10 @@ impl Autopilot {
         let t = self.vehicle_time();
         let u = &sp.used;
         let targets: [Option<Target>; 3] = std::array::from_fn(|i| {
-            let shaper = self.shaper.as_ref()?;
+            let now_target = self.guidance.target(i, t)?;
             if !(axes[i] && (u.pos[i] || u.vel[i] || u.acc[i])) {
                 return None;
             }
-            let now_target = shaper.target(i).at(t);
             Some(Target {
                 pos: if u.pos[i] { sp.pos[i] } else { now_target[0] },
                 vel: if u.vel[i] {
@@ -94,16 +90,16 @@ impl Autopilot {
             self.say(Severity::Warning, format!("Setpoint refused: {e}"));
             return;
         }
-        let Some(shaper) = self.shaper.as_mut() else {
+        if !self.guidance.has_reference() {
             return;
-        };
+        }
         for (i, target) in targets.into_iter().enumerate() {
             if let Some(target) = target {
-                shaper.set_target(i, t, target);
+                self.guidance.set_target(i, t, target);
             }
         }
-        if axes[3] && (u.yaw || u.yaw_rate) {
-            let current = shaper.target(3).at(t)[0];
+        let turn = axes[3] && (u.yaw || u.yaw_rate);
+        if let Some([current, ..]) = self.guidance.target(3, t).filter(|_| turn) {
             let target = Target {
                 pos: if u.yaw {
                     current + wrap_angle(sp.yaw - current)
@@ -114,10 +110,10 @@ impl Autopilot {
                 acc: 0.0,
                 t0: t,
             };
-            shaper.set_target(3, t, target);
+            self.guidance.set_target(3, t, target);
         }
-        if self.mode == FlightMode::Guided {
-            self.setpoint_at = Some(t);
+        if self.mode() == FlightMode::Guided {
+            self.guidance.setpoint_applied(t);
         }
     }
 }

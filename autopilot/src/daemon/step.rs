@@ -1,19 +1,20 @@
 //! The control loop: a measurement in, the plant's controls out (the fast path).
+//!
+//! Disarmed (or with the plant link lost) the observer and the fault detector run with
+//! the thrusters off and the reference rests at the estimate. Armed, each control step
+//! checks the GUIDED setpoint stream, runs the mission in AUTO, shapes the reference,
+//! replaces the axes the mode does not hold by the sticks' wrench, and steps the loop.
 
 use std::time::Duration;
 
-use guidance::Reference;
-use model::{Vector4, body_to_earth, wrap_angle};
+use model::{Vector4, body_to_earth};
 
-use control::Output;
 use control::control_loop::Manual;
-
 use control::gate::Verdict;
 
-use super::core::{Autopilot, Last};
+use super::core::Autopilot;
 use super::io::{Actuation, Measurement, Severity};
 use super::modes::FlightMode;
-use guidance::shaper::{Shaper, Target};
 
 impl Autopilot {
     /// The fast path: a measurement from the plant. Returns the controls to send back
@@ -26,22 +27,11 @@ impl Autopilot {
     /// that last `NAV_TIMEOUT` lose navigation (thrusters off, disarmed, EMERGENCY).
     pub fn handle_measurement(&mut self, m: &Measurement, now: Duration) -> Option<Actuation> {
         self.now = now;
-        if self.plant_lost {
-            self.plant_lost = false;
+        if self.failsafes.plant_heard() {
             self.restart_estimate();
             self.say(Severity::Notice, "Plant link recovered (disarmed)");
         }
-        let est_yaw = self.control.estimate().pos[3];
-        let yaw = if self.last.is_some() {
-            est_yaw + wrap_angle(m.yaw - est_yaw)
-        } else {
-            m.yaw
-        };
-        let measured = Vector4::new(m.pos[0], m.pos[1], m.pos[2], yaw);
-        let control = &self.control;
-        let verdict = self
-            .gate
-            .check(m.time_usec, &measured, |dt| control.predicted(dt));
+        let (verdict, measured) = self.nav.check(m);
         if matches!(
             verdict,
             Verdict::Predict { rebased: true, .. } | Verdict::Accept { rebased: true, .. }
@@ -49,22 +39,20 @@ impl Autopilot {
             self.say(Severity::Warning, "Sensor clock restarted: time re-based");
         }
         let (t, dt, y) = match verdict {
-            Verdict::Repeat => return self.last_act,
+            Verdict::Repeat => return self.nav.last_answer(),
             Verdict::Hold(why) => {
                 self.refused(why);
-                if let Some(l) = &mut self.last {
-                    l.wall = now;
-                }
-                return self.hold_answer(m.time_usec);
+                self.nav.held(now);
+                return self.nav.hold_answer(m.time_usec);
             }
             Verdict::Lost(why) => {
                 self.refused(why);
                 self.navigation_lost(why);
-                return self.hold_answer(m.time_usec);
+                return self.nav.hold_answer(m.time_usec);
             }
             Verdict::Predict { t, dt, why, .. } => {
                 self.refused(why);
-                (t, dt, self.control.predicted(dt))
+                (t, dt, self.nav.predicted(dt))
             }
             Verdict::Accept { t, dt, shift, .. } => {
                 if let Some(d) = shift {
@@ -73,84 +61,38 @@ impl Autopilot {
                 (t, dt, measured)
             }
         };
-        self.last = Some(Last {
-            t,
-            time_usec: m.time_usec,
-            wall: now,
-        });
-        let dt = if self.control.estimate().bandwidth == Vector4::zeros() || dt <= 0.0 {
-            1e-3
-        } else {
-            dt
-        };
-        let control_now = self.lockstep || t + 1e-9 >= self.next_control_t;
-        if !control_now {
-            let _ = self.control.observe_held(&y, dt);
-            self.track_convergence(t, &y, matches!(verdict, Verdict::Accept { .. }));
+        let dt = self.nav.arrived(t, dt, m.time_usec, now);
+        let accepted = matches!(verdict, Verdict::Accept { .. });
+        if !self.nav.control_due(t, 1.0 / self.settings.control_rate_hz) {
+            self.nav.observe_held(&y, dt);
+            self.nav
+                .track_convergence(t, &y, accepted, self.settings.arming.max_innovation);
             return None;
         }
-        let period = 1.0 / self.settings.control_rate_hz;
-        self.next_control_t = if self.next_control_t + period > t {
-            self.next_control_t + period
-        } else {
-            t + period
-        };
         let act = self.control_step(t, &y, dt, now);
         let act = self.guard(act);
-        self.track_convergence(t, &y, matches!(verdict, Verdict::Accept { .. }));
-        self.last_act = Some(act);
+        self.nav
+            .track_convergence(t, &y, accepted, self.settings.arming.max_innovation);
+        self.nav.answered(act);
         Some(act)
     }
 
-    /// The answer to a measurement that changes nothing: the previous thrust, for the
-    /// new time stamp (lockstep needs an answer to every measurement).
-    pub(super) fn hold_answer(&self, time_usec: u64) -> Option<Actuation> {
-        if !self.lockstep {
-            return None;
-        }
-        Some(match self.last_act {
-            Some(a) => Actuation { time_usec, ..a },
-            None => Actuation {
-                time_usec,
-                commands: [0.0; 6],
-                armed: false,
-                lockstep: true,
-            },
-        })
-    }
-
+    /// Forgets the estimate and the latest measurement, as at start (the plant link
+    /// came back).
     pub(super) fn restart_estimate(&mut self) {
-        self.forget_estimate();
-        self.last = None;
-        self.next_control_t = 0.0;
+        self.nav.restart();
+        self.guidance.forget();
     }
 
-    /// Forgets the estimate, the gate's time base and everything derived from them; the
-    /// next measurement starts them again.
+    /// Forgets the estimate, the gate's time base and everything derived from them (the
+    /// reference too); the next measurement starts them again.
     pub(super) fn forget_estimate(&mut self) {
-        self.control.reset();
-        self.gate.restart();
-        self.shaper = None;
-        self.last_act = None;
-        self.last_out = None;
-        self.converged_since = None;
+        self.nav.forget_estimate();
+        self.guidance.forget();
     }
 
-    pub(super) fn track_convergence(&mut self, t: f64, y: &Vector4, accepted: bool) {
-        if !accepted {
-            self.converged_since = None;
-            return;
-        }
-        let est = self.control.estimate();
-        let mut e = y - est.pos;
-        e[3] = wrap_angle(e[3]);
-        if e.amax() <= self.settings.arming.max_innovation {
-            self.converged_since.get_or_insert(t);
-        } else {
-            self.converged_since = None;
-        }
-    }
-
+    /// One control step at vehicle time `t` (s) on the measurement `y` (m, rad), `dt`
+    /// (s) after the previous one, at wall time `now`.
     pub(super) fn control_step(
         &mut self,
         t: f64,
@@ -158,41 +100,21 @@ impl Autopilot {
         dt: f64,
         now: Duration,
     ) -> Actuation {
-        let time_usec = self.last.map_or(0, |l| l.time_usec);
-        let disarmed = |lockstep| Actuation {
-            time_usec,
-            commands: [0.0; 6],
-            armed: false,
-            lockstep,
-        };
         self.take_fault_reset();
-        if !self.armed || self.plant_lost {
-            let est = self.control.observe(t, y, dt).unwrap_or_default();
+        if !self.failsafes.armed() || self.failsafes.plant_lost() {
+            let est = self.nav.observe(t, y, dt);
             self.report_faults();
-            self.last_out = Some(Output {
-                estimate: est,
-                ..Default::default()
-            });
-            self.last_wrench = Vector4::zeros();
-            if self.shaper.is_none() && self.control.estimate().bandwidth != Vector4::zeros() {
-                self.shaper = Some(Shaper::new(self.limits(), t, est.pos));
-            }
-            if let Some(s) = &mut self.shaper {
-                s.start_from(t, &est.pos, &Vector4::zeros());
-            }
-            return disarmed(self.lockstep);
+            let started = self.nav.estimate_started();
+            self.guidance.rest_at(t, &est.pos, started);
+            return self.nav.disarmed();
         }
         self.check_setpoint_stream(t);
-        if self.mode == FlightMode::Auto {
+        if self.mode() == FlightMode::Auto {
             self.mission_step(t);
         }
-        let controlled = self.mode.controlled();
-        let est = *self.control.estimate();
-        let limits = self.limits();
-        let shaper = self
-            .shaper
-            .get_or_insert_with(|| Shaper::new(limits, t, est.pos));
-        let mut r: Reference = shaper.step(t);
+        let controlled = self.mode().controlled();
+        let est = *self.nav.estimate();
+        let mut r = self.guidance.step(t, &est.pos);
         for i in 0..4 {
             if !controlled[i] {
                 r.pos[i] = y[i];
@@ -208,56 +130,37 @@ impl Autopilot {
                 body_to_earth(y[3], &self.manual_wrench(now))
             },
         };
-        let a = match self.control.step(t, y, &r, dt, &manual) {
-            Ok(a) => a,
+        match self.nav.step(t, y, &r, dt, &manual) {
+            Ok(act) => {
+                self.report_faults();
+                act
+            }
             Err(e) => {
                 self.trip(format!("Control step refused: {e}"));
-                return disarmed(self.lockstep);
+                self.nav.disarmed()
             }
-        };
-        self.report_faults();
-        self.last_wrench = a.achieved;
-        self.last_out = Some(a.output);
-        Actuation {
-            time_usec,
-            commands: std::array::from_fn(|k| self.frame.command_of_thrust(k, a.thrust[k])),
-            armed: true,
-            lockstep: self.lockstep,
         }
     }
 
-    /// The body wrench the sticks ask for (neutral when stale).
+    /// The body wrench (N, N m) the sticks ask for at wall time `now` (neutral when
+    /// stale).
     pub(super) fn manual_wrench(&self, now: Duration) -> Vector4 {
-        let fresh = self
-            .sticks_at
-            .is_some_and(|at| now.saturating_sub(at).as_secs_f64() <= self.settings.manual.timeout);
-        if !fresh {
-            return Vector4::zeros();
-        }
-        let g = self.settings.manual.gain;
-        let s = [self.sticks.x, self.sticks.y, self.sticks.z, self.sticks.r];
-        Vector4::from_fn(|i, _| {
-            let v = s[i].unwrap_or(0.0);
-            let (lo, hi) = self.axis_limits[i];
-            g * if v >= 0.0 { v * hi } else { -v * lo }
-        })
+        let m = &self.settings.manual;
+        self.guidance
+            .manual_wrench(now, m.timeout, m.gain, &self.nav.axis_limits())
     }
 
+    /// In GUIDED, at vehicle time `t` (s): a setpoint stream silent for `SP_TIMEOUT`
+    /// holds the current reference.
     pub(super) fn check_setpoint_stream(&mut self, t: f64) {
-        if self.mode != FlightMode::Guided {
+        if self.mode() != FlightMode::Guided {
             return;
         }
-        if let Some(at) = self.setpoint_at {
-            if t - at > self.settings.setpoints.timeout {
-                self.setpoint_at = None;
-                if let Some(s) = &mut self.shaper {
-                    let r = *s.current();
-                    for i in 0..4 {
-                        s.set_target(i, t, Target::hold(r.pos[i], t));
-                    }
-                }
-                self.say(Severity::Warning, "Setpoint stream stale: holding position");
-            }
+        if self
+            .guidance
+            .setpoint_stale(t, self.settings.setpoints.timeout)
+        {
+            self.say(Severity::Warning, "Setpoint stream stale: holding position");
         }
     }
 }

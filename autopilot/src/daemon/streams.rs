@@ -9,23 +9,25 @@ use super::telemetry::Stream;
 impl Autopilot {
     /// The thruster commands of the last step.
     pub fn last_commands(&self) -> [f64; 6] {
-        self.last_act.map_or([0.0; 6], |a| a.commands)
+        self.nav.last_commands()
     }
 
     pub(super) fn stream(&mut self, s: Stream) {
         let t_ms = self.t_ms();
-        let est = self.last_out.map(|o| o.estimate).unwrap_or_default();
+        let est = self
+            .nav
+            .last_output()
+            .map(|o| o.estimate)
+            .unwrap_or_default();
         let out = match s {
             Stream::Heartbeat => Out::Heartbeat {
-                mode: self.mode,
-                armed: self.armed,
+                mode: self.mode(),
+                armed: self.failsafes.armed(),
                 state: self.state(),
             },
             Stream::SysStatus => Out::SysStatus {
-                sensor_ok: self.last.is_some()
-                    && !self.plant_lost
-                    && self.gate.healthy(super::integrity::UNHEALTHY_FOR),
-                motors_ok: !self.fault_active(),
+                sensor_ok: self.nav.sensor_healthy() && !self.failsafes.plant_lost(),
+                motors_ok: !self.nav.fault_active(),
                 load: self.load(),
             },
             Stream::Attitude => Out::Attitude {
@@ -50,15 +52,15 @@ impl Autopilot {
                     * 100.0) as u16,
             },
             Stream::ServoOutput => Out::ServoOutput {
-                t_us: self.last.map_or(0, |l| l.time_usec),
+                t_us: self.nav.time_usec(),
                 commands: self.last_commands(),
             },
             Stream::PositionTarget => Out::PositionTarget {
                 t_ms,
                 reference: self
-                    .shaper
-                    .as_ref()
-                    .map_or_else(|| Reference::hold(est.pos), |s| *s.current()),
+                    .guidance
+                    .current()
+                    .unwrap_or_else(|| Reference::hold(est.pos)),
             },
             Stream::MissionCurrent => Out::MissionCurrent(self.mission_progress()),
             Stream::Named => {
@@ -75,7 +77,7 @@ impl Autopilot {
     }
 
     pub(super) fn named(&mut self, t_ms: u32) {
-        let out = self.last_out.unwrap_or_default();
+        let out = self.nav.last_output().unwrap_or_default();
         let psi = out.estimate.pos[3];
         let dist = self
             .vehicle
@@ -93,7 +95,7 @@ impl Autopilot {
             }
         }
         const EFF: [&str; 6] = ["EFF_1", "EFF_2", "EFF_3", "EFF_4", "EFF_5", "EFF_6"];
-        let e = self.thruster_effectiveness();
+        let e = self.nav.effectiveness();
         for (name, value) in EFF.iter().zip(e.iter()) {
             self.send(
                 Dest::AllGcs,
@@ -105,12 +107,8 @@ impl Autopilot {
             );
         }
         let r = self.stats.report();
-        let c = self.gate.counts();
         for (name, value) in [
-            (
-                "NAV_REJ",
-                (c.refused_time + c.refused_value + self.bad_measurements) as f64,
-            ),
+            ("NAV_REJ", self.nav.rejected() as f64),
             ("JIT_P99", r.jitter.p99_us),
             ("LAT_P99", r.latency.p99_us),
             ("LAT_P50", r.latency.p50_us),

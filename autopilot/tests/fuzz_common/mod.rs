@@ -130,9 +130,10 @@ impl Sim {
             }
         }
         if let Start::Armed(mode) = start {
-            s.ap.arm(false, s.wall).map_err(TestCaseError::fail)?;
+            s.ap.arm(false, s.wall)
+                .map_err(|e| TestCaseError::fail(e.to_string()))?;
             s.ap.set_mode(mode.custom_mode())
-                .map_err(TestCaseError::fail)?;
+                .map_err(|e| TestCaseError::fail(e.to_string()))?;
             s.steady(50)?;
             s.drain()?;
             if !s.ap.is_armed() || s.ap.mode() != mode {

@@ -9,8 +9,7 @@ use super::super::config::{
     ArmingSection, DaemonConfig, FailsafeSection, ManualSection, MissionSection, ReferenceSection,
     SetpointSection,
 };
-use super::super::core::axis_limits;
-use super::super::limits::{VehicleLimits, top_speeds};
+use super::super::limits::{VehicleLimits, axis_limits, top_speeds};
 
 /// Everything the parameters view.
 #[derive(Debug, Clone, PartialEq)]

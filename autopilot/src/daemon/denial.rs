@@ -1,0 +1,135 @@
+//! [`Denial`]: why the autopilot refuses a request (arming, a mode change, a mission
+//! start, a mission item, CONDITION_YAW, DO_CHANGE_SPEED, a message interval, a mission
+//! load). The text is the reason ground stations read: a denied command's STATUSTEXT
+//! is `<what> denied: <reason>` (WARNING).
+
+use std::time::Duration;
+
+use mission::items::MissionResult;
+
+use super::commands::BadParam;
+use super::modes::FlightMode;
+
+/// Why a request is refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Denial {
+    /// Arming without a live plant link.
+    #[error("plant link down (no measurements)")]
+    PlantLinkDown,
+    /// Arming before the estimate converged.
+    #[error("estimate not converged")]
+    NotConverged,
+    /// An ArduSub custom mode number that is not a mode.
+    #[error("unknown mode {0}")]
+    UnknownMode(u32),
+    /// A mode change without the custom-mode flag.
+    #[error("only custom (ArduSub) modes are supported")]
+    NotCustomMode,
+    /// AUTO without a stored mission.
+    #[error("AUTO needs a mission: none is stored")]
+    AutoWithoutMission,
+    /// A mode that holds a position, before any measurement.
+    #[error("{} needs a position estimate: no measurement yet", .0.name())]
+    NeedsEstimate(FlightMode),
+    /// A mission command without a stored mission.
+    #[error("no mission stored")]
+    NoMission,
+    /// A mission item number beyond the mission.
+    #[error("item {seq} does not exist ({total} items)")]
+    NoSuchItem {
+        /// The item asked for.
+        seq: u16,
+        /// Items stored.
+        total: u16,
+    },
+    /// A mission item refused by the upload checks (a load at start, a restore).
+    #[error("item {seq}: {result:?}")]
+    BadItem {
+        /// The item.
+        seq: u16,
+        /// What an upload of it would have been answered.
+        result: MissionResult,
+    },
+    /// CONDITION_YAW with a non-finite angle or direction.
+    #[error("angle is not a number")]
+    AngleNotANumber,
+    /// CONDITION_YAW in a mode that does not hold heading.
+    #[error("{} does not hold heading", .0.name())]
+    NoHeadingHold(FlightMode),
+    /// CONDITION_YAW before there is a reference.
+    #[error("no position estimate yet")]
+    NoReference,
+    /// DO_CHANGE_SPEED of an unknown speed type.
+    #[error("speed type {0} is unknown")]
+    UnknownSpeedType(u32),
+    /// DO_CHANGE_SPEED with a value that is not a speed (m/s).
+    #[error("{0} m/s is not a speed (>= 0.001, or -1 for no change)")]
+    NotASpeed(f64),
+    /// DO_CHANGE_SPEED above the vehicle's top speed.
+    #[error("{speed} m/s is above the top {axis} speed {max} m/s")]
+    AboveTopSpeed {
+        /// Asked for (m/s).
+        speed: f64,
+        /// "horizontal" or "vertical".
+        axis: &'static str,
+        /// The top speed (m/s).
+        max: f64,
+    },
+    /// SET_MESSAGE_INTERVAL refused by the telemetry scheduler.
+    #[error("message {id}: {reason}")]
+    Interval {
+        /// The message id as received.
+        id: u32,
+        /// The scheduler's reason.
+        reason: String,
+    },
+    /// REQUEST_MESSAGE for a message that went out less than its gap ago.
+    #[error("sent {} ms ago (at most every {} ms)", .since.as_millis(), .gap.as_millis())]
+    TooSoon {
+        /// Since it went out (wall time).
+        since: Duration,
+        /// The shortest gap between two on request.
+        gap: Duration,
+    },
+    /// A command parameter that does not decode.
+    #[error("{0}")]
+    BadParam(BadParam),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn texts() {
+        assert_eq!(
+            Denial::NeedsEstimate(FlightMode::PosHold).to_string(),
+            "POSHOLD needs a position estimate: no measurement yet"
+        );
+        assert_eq!(
+            Denial::AboveTopSpeed {
+                speed: 3.5,
+                axis: "vertical",
+                max: 1.0
+            }
+            .to_string(),
+            "3.5 m/s is above the top vertical speed 1 m/s"
+        );
+        assert_eq!(
+            Denial::TooSoon {
+                since: Duration::from_millis(12),
+                gap: Duration::from_millis(20)
+            }
+            .to_string(),
+            "sent 12 ms ago (at most every 20 ms)"
+        );
+        assert_eq!(
+            Denial::BadItem {
+                seq: 2,
+                result: MissionResult::InvalidParam1
+            }
+            .to_string(),
+            "item 2: InvalidParam1"
+        );
+    }
+}

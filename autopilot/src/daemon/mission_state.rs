@@ -1,0 +1,286 @@
+//! [`Missions`]: the stored mission and what flies it: the mission protocol (transfers
+//! with ground stations, the stored mission), the executor of the stored mission, the
+//! origin its global items refer to, and whether the mission or origin must be
+//! persisted.
+//!
+//! * The executor exists exactly when a mission of at least one item is stored; a new
+//!   mission (upload, clear, load, restore) or, for a mission with global items, a new
+//!   origin rebuilds it from the first item.
+//! * Uploads are checked against the configured limits with the current origin
+//!   ([`upload_limits`]); the executor flies with [`path_limits`].
+//! * A new mission or origin sets the dirty flag until `Missions::take_persist`.
+//!
+//! The protocol's timers run on the wall clock, the executor on the vehicle clock.
+
+use std::time::Duration;
+
+use mission::executor::{Event as ExecEvent, Executor, PathLimits, Target};
+use mission::items::{Item, Limits};
+use mission::protocol::{Event, In, Out, Peer, Protocol};
+use mission::{Mission, Origin};
+
+use super::denial::Denial;
+use super::io::Progress;
+use super::params::Settings;
+
+/// What is persisted: the mission and the origin its global items refer to.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Stored {
+    /// The mission.
+    pub mission: Mission,
+    /// The origin of global frames when it was stored.
+    pub origin: Option<Origin>,
+}
+
+/// What uploads are checked against with `settings` and `origin`: the deepest point is
+/// min(MIS_MAX_DEPTH, DEPTH_MAX) (m), the farthest MIS_MAX_DIST (m).
+pub fn upload_limits(settings: &Settings, origin: Option<Origin>) -> Limits {
+    Limits {
+        max_depth: settings.mission.max_depth.min(settings.limits.max_depth),
+        max_distance: settings.mission.max_distance,
+        origin,
+    }
+}
+
+/// What missions are flown with: WP_SPEED (m/s) horizontally, the reference limits
+/// otherwise, WP_RADIUS (m) to reach an item that gives no radius.
+pub fn path_limits(settings: &Settings) -> PathLimits {
+    let r = &settings.reference;
+    PathLimits {
+        speed_xy: settings.mission.speed,
+        speed_z: r.max_speed_z,
+        accel_xy: r.max_accel_xy,
+        accel_z: r.max_accel_z,
+        jerk: r.max_jerk,
+        bandwidth: r.bandwidth,
+        radius: settings.mission.acceptance_radius,
+    }
+}
+
+/// The protocol, the executor, the origin and the dirty flag.
+#[derive(Debug)]
+pub struct Missions {
+    protocol: Protocol,
+    exec: Option<Executor>,
+    origin: Option<Origin>,
+    /// The mission or the origin changed since the last [`Missions::take_persist`].
+    dirty: bool,
+}
+
+impl Missions {
+    /// No mission, the configured `origin`.
+    pub(super) fn new(settings: &Settings, origin: Option<Origin>) -> Self {
+        Missions {
+            protocol: Protocol::new(Mission::default(), upload_limits(settings, origin)),
+            exec: None,
+            origin,
+            dirty: false,
+        }
+    }
+
+    /// The stored mission.
+    pub(super) fn mission(&self) -> &Mission {
+        self.protocol.mission()
+    }
+
+    /// The origin of global frames.
+    pub(super) fn origin(&self) -> Option<Origin> {
+        self.origin
+    }
+
+    /// Whether a mission of at least one item is stored.
+    pub(super) fn has_mission(&self) -> bool {
+        self.exec.is_some()
+    }
+
+    /// New settings: new upload and path limits.
+    pub(super) fn set_limits(&mut self, settings: &Settings) {
+        self.protocol
+            .set_limits(upload_limits(settings, self.origin));
+        if let Some(e) = &mut self.exec {
+            e.set_limits(path_limits(settings));
+        }
+    }
+
+    /// A mission-protocol message from `peer` at wall time `now`.
+    pub(super) fn handle(&mut self, peer: Peer, msg: In, now: Duration) {
+        self.protocol.handle(peer, msg, now);
+    }
+
+    /// The protocol's next deadline (wall time).
+    pub(super) fn poll_timeout(&self) -> Option<Duration> {
+        self.protocol.poll_timeout()
+    }
+
+    /// Runs the protocol's timers when due at wall time `now`; returns whether they ran.
+    pub(super) fn handle_timeout(&mut self, now: Duration) -> bool {
+        let due = self.protocol.poll_timeout().is_some_and(|d| now >= d);
+        if due {
+            self.protocol.handle_timeout(now);
+        }
+        due
+    }
+
+    /// The protocol's next event (a mission replaced or cleared, an upload refused).
+    pub(super) fn poll_event(&mut self) -> Option<Event> {
+        self.protocol.poll_event()
+    }
+
+    /// The protocol's next message to a ground station.
+    pub(super) fn poll_transmit(&mut self) -> Option<(Peer, Out)> {
+        self.protocol.poll_transmit()
+    }
+
+    /// The protocol stored a new mission (or none): the executor restarts from it.
+    /// Returns its number of items and its id.
+    pub(super) fn replaced(&mut self, settings: &Settings) -> (usize, u32) {
+        let m = self.protocol.mission();
+        let (n, id) = (m.items.len(), m.opaque_id);
+        self.exec = (n > 0).then(|| Executor::new(m, self.origin, path_limits(settings)));
+        self.dirty = true;
+        (n, id)
+    }
+
+    /// Replaces the stored mission with `items`, checked as an upload is; `origin`
+    /// replaces the current one when given (and is kept only when the mission is).
+    /// The protocol reports the new mission as an event.
+    pub(super) fn load(
+        &mut self,
+        items: Vec<Item>,
+        origin: Option<Origin>,
+        settings: &Settings,
+    ) -> Result<(), Denial> {
+        let keep = self.origin;
+        if origin.is_some() {
+            self.origin = origin;
+        }
+        self.protocol
+            .set_limits(upload_limits(settings, self.origin));
+        if let Err((seq, result)) = self.protocol.load(items) {
+            self.origin = keep;
+            self.protocol
+                .set_limits(upload_limits(settings, self.origin));
+            return Err(Denial::BadItem { seq, result });
+        }
+        Ok(())
+    }
+
+    /// Restores a persisted mission with its id and origin (the current origin when it
+    /// has none), checked as an upload is.
+    pub(super) fn restore(&mut self, stored: Stored, settings: &Settings) -> Result<(), Denial> {
+        let limits = upload_limits(settings, stored.origin.or(self.origin));
+        mission::items::check_mission(&stored.mission.items, &limits)
+            .map_err(|(seq, result)| Denial::BadItem { seq, result })?;
+        self.origin = limits.origin;
+        self.protocol = Protocol::new(stored.mission, limits);
+        let m = self.protocol.mission();
+        self.exec =
+            (!m.items.is_empty()).then(|| Executor::new(m, self.origin, path_limits(settings)));
+        Ok(())
+    }
+
+    /// The stored mission and origin, when they changed since the last call.
+    pub(super) fn take_persist(&mut self) -> Option<Stored> {
+        std::mem::take(&mut self.dirty).then(|| Stored {
+            mission: self.protocol.mission().clone(),
+            origin: self.origin,
+        })
+    }
+
+    /// A new origin: `None` when it is the current one; otherwise whether the executor
+    /// restarted (the mission has global items, which now mean other places).
+    pub(super) fn set_origin(&mut self, origin: Origin, settings: &Settings) -> Option<bool> {
+        if self.origin == Some(origin) {
+            return None;
+        }
+        self.origin = Some(origin);
+        self.protocol
+            .set_limits(upload_limits(settings, self.origin));
+        self.dirty = true;
+        let global = self
+            .protocol
+            .mission()
+            .items
+            .iter()
+            .any(|it| mission::items::Frame::from_id(it.frame).is_some_and(|f| f.is_global()));
+        if global {
+            let m = self.protocol.mission();
+            self.exec = Some(Executor::new(m, self.origin, path_limits(settings)));
+        }
+        Some(global)
+    }
+
+    /// MISSION_CURRENT's content; `flying` when armed in AUTO.
+    pub(super) fn progress(&self, flying: bool) -> Progress {
+        let mission_id = self.protocol.mission().opaque_id;
+        match &self.exec {
+            None => Progress {
+                seq: 0,
+                total: 0,
+                state: None,
+                flying: false,
+                mission_id,
+            },
+            Some(e) => Progress {
+                seq: e.current().min(e.total().saturating_sub(1)),
+                total: e.total(),
+                state: Some(e.state()),
+                flying,
+                mission_id,
+            },
+        }
+    }
+
+    /// Makes item `seq` current at `t` (s) from the reference position `pos` (m); with
+    /// `reset` the executor starts over first (jump counters too), started again when
+    /// `flying`.
+    pub(super) fn set_current(
+        &mut self,
+        seq: u16,
+        reset: bool,
+        t: f64,
+        pos: [f64; 3],
+        flying: bool,
+        settings: &Settings,
+    ) -> Result<(), Denial> {
+        let exec = self.exec.as_mut().ok_or(Denial::NoMission)?;
+        if seq >= exec.total() {
+            return Err(Denial::NoSuchItem {
+                seq,
+                total: exec.total(),
+            });
+        }
+        if reset {
+            *exec = Executor::new(self.protocol.mission(), self.origin, path_limits(settings));
+            if flying {
+                exec.start(t, pos);
+            }
+        }
+        exec.set_current(seq, t, pos);
+        Ok(())
+    }
+
+    /// Starts or resumes the executor at `t` (s) from the reference position `pos` (m).
+    pub(super) fn start(&mut self, t: f64, pos: [f64; 3]) {
+        if let Some(e) = &mut self.exec {
+            e.start(t, pos);
+        }
+    }
+
+    /// Pauses the executor (the current item is kept for a resume).
+    pub(super) fn pause(&mut self) {
+        if let Some(e) = &mut self.exec {
+            e.pause();
+        }
+    }
+
+    /// The executor's target at `t` (s) for the estimated position `est` (m).
+    pub(super) fn step(&mut self, t: f64, est: &[f64; 3]) -> Option<Target> {
+        self.exec.as_mut()?.step(t, est)
+    }
+
+    /// The executor's next event.
+    pub(super) fn poll_exec_event(&mut self) -> Option<ExecEvent> {
+        self.exec.as_mut().and_then(Executor::poll_event)
+    }
+}

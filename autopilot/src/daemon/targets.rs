@@ -1,0 +1,209 @@
+//! [`Guidance`]: what the vehicle is asked to do: the reference shaper (one target per
+//! axis x, y, z, psi, shaped within the reference limits), the age of the GUIDED setpoint
+//! stream, and the sticks.
+//!
+//! * The shaper exists once the estimate does (the first step after the observer
+//!   started, or a mode entered with an estimate), and is forgotten with the estimate.
+//!   While disarmed it follows the estimate at rest; entering a mode restarts it from
+//!   the estimate's position and velocity.
+//! * The shaper always runs with the latest limits (`Guidance::set_limits`, from the
+//!   REF_* parameters).
+//! * In GUIDED, the vehicle time (s) of the latest setpoint is kept: when none came for
+//!   `SP_TIMEOUT`, every axis holds the current reference. Entering a mode forgets it.
+//! * The sticks give a body wrench only while fresh (`MAN_TIMEOUT`, wall time).
+
+use std::time::Duration;
+
+use guidance::Reference;
+use guidance::shaper::{Limits, Shaper, Target};
+use model::Vector4;
+
+use super::config::ReferenceSection;
+use super::io::Sticks;
+
+/// The shaper's limits of the reference settings `r` (REF_*).
+pub fn shaper_limits(r: &ReferenceSection) -> Limits {
+    Limits {
+        bandwidth: r.bandwidth,
+        speed: [
+            r.max_speed_xy,
+            r.max_speed_xy,
+            r.max_speed_z,
+            r.max_yaw_rate,
+        ],
+        accel: [
+            r.max_accel_xy,
+            r.max_accel_xy,
+            r.max_accel_z,
+            r.max_yaw_accel,
+        ],
+        jerk: [r.max_jerk, r.max_jerk, r.max_jerk, 2.0 * r.max_yaw_accel],
+    }
+}
+
+/// The reference shaper, the setpoint stream's age and the sticks.
+#[derive(Debug)]
+pub struct Guidance {
+    /// The limits every shaper runs with.
+    limits: Limits,
+    shaper: Option<Shaper>,
+    /// Vehicle time (s) of the latest GUIDED setpoint applied.
+    setpoint_at: Option<f64>,
+    sticks: Sticks,
+    /// Wall time (since start) the sticks came.
+    sticks_at: Option<Duration>,
+}
+
+impl Guidance {
+    /// No reference yet, sticks neutral.
+    pub(super) fn new(limits: Limits) -> Self {
+        Guidance {
+            limits,
+            shaper: None,
+            setpoint_at: None,
+            sticks: Sticks::default(),
+            sticks_at: None,
+        }
+    }
+
+    /// New limits, for the shaper too.
+    pub(super) fn set_limits(&mut self, limits: Limits) {
+        self.limits = limits;
+        if let Some(s) = &mut self.shaper {
+            s.set_limits(limits);
+        }
+    }
+
+    /// Whether there is a reference (the shaper exists).
+    pub(super) fn has_reference(&self) -> bool {
+        self.shaper.is_some()
+    }
+
+    /// The current reference, once there is one.
+    pub(super) fn current(&self) -> Option<Reference> {
+        self.shaper.as_ref().map(|s| *s.current())
+    }
+
+    /// Axis `axis`'s target evaluated at `t` (s): position, velocity, acceleration.
+    pub(super) fn target(&self, axis: usize, t: f64) -> Option<[f64; 3]> {
+        self.shaper.as_ref().map(|s| s.target(axis).at(t))
+    }
+
+    /// Every axis's target position at `t` (s) (m, rad).
+    pub(super) fn target_positions(&self, t: f64) -> Option<[f64; 4]> {
+        let s = self.shaper.as_ref()?;
+        Some(std::array::from_fn(|i| s.target(i).at(t)[0]))
+    }
+
+    /// Sets axis `axis`'s target from `t` (s); nothing without a reference.
+    pub(super) fn set_target(&mut self, axis: usize, t: f64, target: Target) {
+        if let Some(s) = &mut self.shaper {
+            s.set_target(axis, t, target);
+        }
+    }
+
+    /// Every axis holds `pos` (m, rad) from `t` (s); nothing without a reference.
+    pub(super) fn hold_at(&mut self, t: f64, pos: [f64; 4]) {
+        for (i, p) in pos.into_iter().enumerate() {
+            self.set_target(i, t, Target::hold(p, t));
+        }
+    }
+
+    /// Every axis holds the current reference's position from `t` (s).
+    pub(super) fn hold_current(&mut self, t: f64) {
+        if let Some(r) = self.current() {
+            self.hold_at(t, std::array::from_fn(|i| r.pos[i]));
+        }
+    }
+
+    /// A mode entered at `t` (s): with an estimate `(pos, vel)` (m, rad; m/s, rad/s) the
+    /// reference restarts from it, rising to the surface (z = 0) when `surface`; the
+    /// setpoint stream is forgotten.
+    pub(super) fn enter(&mut self, t: f64, est: Option<(Vector4, Vector4)>, surface: bool) {
+        if let Some((pos, vel)) = est {
+            let limits = self.limits;
+            let shaper = self
+                .shaper
+                .get_or_insert_with(|| Shaper::new(limits, t, pos));
+            shaper.start_from(t, &pos, &vel);
+            if surface {
+                shaper.set_target(2, t, Target::hold(0.0, t));
+            }
+        }
+        self.setpoint_at = None;
+    }
+
+    /// Disarmed at `t` (s): the reference rests at the estimated position `pos` (m,
+    /// rad); it is created once the observer has `started`.
+    pub(super) fn rest_at(&mut self, t: f64, pos: &Vector4, started: bool) {
+        if self.shaper.is_none() && started {
+            self.shaper = Some(Shaper::new(self.limits, t, *pos));
+        }
+        if let Some(s) = &mut self.shaper {
+            s.start_from(t, pos, &Vector4::zeros());
+        }
+    }
+
+    /// The reference at `t` (s), starting at the estimated position `pos` (m, rad) when
+    /// there was none.
+    pub(super) fn step(&mut self, t: f64, pos: &Vector4) -> Reference {
+        let limits = self.limits;
+        self.shaper
+            .get_or_insert_with(|| Shaper::new(limits, t, *pos))
+            .step(t)
+    }
+
+    /// Forgets the reference (with the estimate).
+    pub(super) fn forget(&mut self) {
+        self.shaper = None;
+    }
+
+    /// A GUIDED setpoint was applied at `t` (s).
+    pub(super) fn setpoint_applied(&mut self, t: f64) {
+        self.setpoint_at = Some(t);
+    }
+
+    /// At `t` (s): when the latest GUIDED setpoint is older than `timeout` (s), every
+    /// axis holds the current reference and the stream is forgotten. Returns whether it
+    /// was stale.
+    pub(super) fn setpoint_stale(&mut self, t: f64, timeout: f64) -> bool {
+        match self.setpoint_at {
+            Some(at) if t - at > timeout => {
+                self.setpoint_at = None;
+                self.hold_current(t);
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// MANUAL_CONTROL at wall time `now`.
+    pub(super) fn sticks(&mut self, s: Sticks, now: Duration) {
+        self.sticks = s;
+        self.sticks_at = Some(now);
+    }
+
+    /// The body wrench (N, N m) the sticks ask for at wall time `now`: each axis `gain`
+    /// times its deflection (-1..1) of the achievable wrench `limits` on that side;
+    /// neutral when the sticks are older than `timeout` (s).
+    pub(super) fn manual_wrench(
+        &self,
+        now: Duration,
+        timeout: f64,
+        gain: f64,
+        limits: &[(f64, f64); 4],
+    ) -> Vector4 {
+        let fresh = self
+            .sticks_at
+            .is_some_and(|at| now.saturating_sub(at).as_secs_f64() <= timeout);
+        if !fresh {
+            return Vector4::zeros();
+        }
+        let s = [self.sticks.x, self.sticks.y, self.sticks.z, self.sticks.r];
+        Vector4::from_fn(|i, _| {
+            let v = s[i].unwrap_or(0.0);
+            let (lo, hi) = limits[i];
+            gain * if v >= 0.0 { v * hi } else { -v * lo }
+        })
+    }
+}
