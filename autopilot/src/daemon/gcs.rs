@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use model::wrap_angle;
 
-use super::commands::{AckResult, CachedAck, Command, CommandRequest, Message};
+use super::commands::{AckResult, CachedAck, Command, CommandId, CommandRequest, Message};
 use super::core::Autopilot;
 use super::denial::Denial;
 use super::io::{Dest, GcsInput, LinkId, Out, Severity};
@@ -41,14 +41,7 @@ impl Autopilot {
                     Err(Denial::NotCustomMode)
                 };
                 let result = self.deny_with_reason("Mode change", result);
-                self.send(
-                    Dest::Link(link),
-                    Out::CommandAck {
-                        cmd: ack,
-                        result,
-                        target: source,
-                    },
-                );
+                self.ack(link, source, ack, result);
             }
             GcsInput::Setpoint(sp) => self.handle_setpoint(&sp),
             GcsInput::Sticks(s) => self.guidance.sticks(s, now),
@@ -153,14 +146,7 @@ impl Autopilot {
     ) {
         let cached = self.last_command.as_ref();
         if let Some(result) = cached.and_then(|c| c.retransmitted(source, req, now)) {
-            self.send(
-                Dest::Link(link),
-                Out::CommandAck {
-                    cmd: req.cmd,
-                    result,
-                    target: source,
-                },
-            );
+            self.ack(link, source, req.cmd, result);
             return;
         }
         let result = match req.command {
@@ -243,12 +229,17 @@ impl Autopilot {
             Command::Unsupported => AckResult::Unsupported,
         };
         self.last_command = Some(CachedAck::new(source, req, result, now));
+        self.ack(link, source, req.cmd, result);
+    }
+
+    /// The COMMAND_ACK of command `cmd` for `target` on `link`.
+    fn ack(&mut self, link: LinkId, target: (u8, u8), cmd: CommandId, result: AckResult) {
         self.send(
             Dest::Link(link),
             Out::CommandAck {
-                cmd: req.cmd,
+                cmd,
                 result,
-                target: source,
+                target,
             },
         );
     }
