@@ -67,18 +67,25 @@ def port_free(port):
 
 @pytest.fixture
 def sim(tmp_path, monkeypatch):
-    """`autopilot sim` as the README starts it; stopped at the end."""
+    """`autopilot sim` as the README starts it, from a directory that is not the
+    checkout (it runs on the configuration embedded in the binary); stopped at the end,
+    its log checked for terminal colour codes (stderr is a pipe here)."""
     main = blocks(section("The two commands"), "sh")[0]
     assert "cargo run --release --bin autopilot -- sim" in main, main
     if not port_free(GCS_TCP):
         pytest.fail(f"TCP {GCS_TCP} is in use (another `autopilot sim`?): the README's quick start needs it")
     monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "xdg"))
-    ap = Process([binary("autopilot"), "sim"], "autopilot sim", cwd=ROOT)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    ap = Process([binary("autopilot"), "sim"], "autopilot sim", cwd=elsewhere)
     try:
         ap.wait_line(rf"listening on tcpin:0\.0\.0\.0:{GCS_TCP}")
         yield ap
     finally:
         ap.stop()
+    log = "".join(ap.stderr)
+    assert "autopilot running" in log, log[-2000:]
+    assert "\x1b[" not in log, "ANSI colour codes in a log that is not a terminal"
 
 
 def test_readme_pymavlink_quick_start(sim, tmp_path):

@@ -1,9 +1,11 @@
 //! `autopilot`: the AUV autopilot daemon.
 //!
-//! `autopilot --config config/autopilot.toml` flies against the plant named in the
-//! configuration (plant-sim on TCP 4560 by default); `autopilot sim` also starts the
-//! built-in simulated plant (paced at real time) so that a ground station can connect at
-//! once; `autopilot check-config FILE` validates a configuration.
+//! `autopilot` flies against the plant named in the configuration (plant-sim on TCP
+//! 4560 by default); `autopilot sim` also starts the built-in simulated plant (paced at
+//! real time) so that a ground station can connect at once; `autopilot check-config
+//! FILE` validates a configuration. Both run from any directory on the configuration
+//! embedded in the binary (a copy of `config/` at build time); `--config FILE` reads a
+//! file instead.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -14,15 +16,16 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 
 use autopilot::daemon::run::{self, Options};
-use autopilot::daemon::{AutopilotConfig, persist};
+use autopilot::daemon::{AutopilotConfig, embedded, persist};
 
 /// AUV autopilot: FAESO + FADSC over MAVLink 2.
 #[derive(Debug, Parser)]
 #[command(version, about)]
 struct Cli {
-    /// Configuration file.
-    #[arg(long, default_value = "config/autopilot.toml", global = true)]
-    config: PathBuf,
+    /// Configuration file [default: the configuration embedded in the binary, a copy
+    /// of config/autopilot.toml and the files it names at build time].
+    #[arg(long, global = true)]
+    config: Option<PathBuf>,
     /// Plant link (overrides the configuration), e.g. tcpout:127.0.0.1:4560.
     #[arg(long, global = true)]
     plant: Option<String>,
@@ -54,9 +57,10 @@ enum Cmd {
     /// Run with the built-in simulated plant (plant-sim in this process, over loopback
     /// TCP, lockstep paced at `--speed` times real time).
     Sim {
-        /// Scenario of the simulated plant.
-        #[arg(long, default_value = "config/scenarios/dive.toml")]
-        scenario: PathBuf,
+        /// Scenario of the simulated plant [default: the embedded copy of
+        /// config/scenarios/dive.toml].
+        #[arg(long)]
+        scenario: Option<PathBuf>,
         /// Pacing (1 = real time).
         #[arg(long, default_value_t = 1.0)]
         speed: f64,
@@ -67,6 +71,8 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
+        // Colours only on a terminal: a log file or a pipe gets plain text.
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
                 .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
@@ -94,7 +100,10 @@ fn real_main(cli: Cli) -> Result<()> {
             }
         };
     }
-    let cfg = AutopilotConfig::load(&cli.config)?;
+    let cfg = match &cli.config {
+        Some(file) => AutopilotConfig::load(file)?,
+        None => embedded::config()?,
+    };
     let mut opts = Options {
         plant: cli
             .plant
@@ -115,7 +124,10 @@ fn real_main(cli: Cli) -> Result<()> {
     let stop_plant = Arc::new(AtomicBool::new(false));
     let mut plant_thread = None;
     if let Some(Cmd::Sim { scenario, speed }) = &cli.command {
-        let scenario = plant_sim::Scenario::load(scenario)?;
+        let scenario = match scenario {
+            Some(file) => plant_sim::Scenario::load(file)?,
+            None => embedded::scenario()?,
+        };
         let (tx, rx) = std::sync::mpsc::channel();
         let stop = stop_plant.clone();
         let speed = *speed;

@@ -18,7 +18,7 @@
 //!   a setpoint against the limits;
 //! * [`wire`]: every conversion between MAVLink messages and the vocabulary;
 //! * [`telemetry`], [`params`], [`limits`], [`modes`], [`stats`], [`config`],
-//!   [`validation`]: the parts;
+//!   [`validation`], [`embedded`] (the default configuration, built in): the parts;
 //! * [`run`], [`links`], [`plant`], [`persist`]: the I/O edge (tokio, sockets, frames,
 //!   files, the loop's timing).
 
@@ -26,6 +26,7 @@ pub mod commands;
 pub mod config;
 pub mod core;
 pub mod denial;
+pub mod embedded;
 pub mod failsafe;
 pub mod faults;
 pub mod gcs;

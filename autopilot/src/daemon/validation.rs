@@ -33,6 +33,16 @@ impl AutopilotConfig {
 
     /// Validates against files resolved relative to `dir`.
     pub fn validate(self, dir: &Path) -> Result<DaemonConfig, Error> {
+        self.validate_with(dir, &|p| std::fs::read_to_string(p))
+    }
+
+    /// Validates against files resolved relative to `dir` and read by `read` (the file
+    /// system, or the configuration embedded in the binary).
+    pub fn validate_with(
+        self,
+        dir: &Path,
+        read: &dyn Fn(&Path) -> std::io::Result<String>,
+    ) -> Result<DaemonConfig, Error> {
         let mut p = Problems::new();
         p.check(
             self.mavlink.system_id > 0,
@@ -72,7 +82,7 @@ impl AutopilotConfig {
 
         let load = |p: &mut Problems, field: &str, rel: &Path| -> Option<(PathBuf, String)> {
             let path = dir.join(rel);
-            match std::fs::read_to_string(&path) {
+            match read(&path) {
                 Ok(text) => Some((path, text)),
                 Err(e) => {
                     p.push(field, format!("{}: {e}", path.display()));
