@@ -227,3 +227,53 @@ fn check_config_prints_every_problem_with_its_field() {
         String::from_utf8_lossy(&ok.stdout)
     );
 }
+
+/// A link that cannot be opened stops the daemon at start, naming the link, instead of
+/// leaving it running unreachable; an address without its kind says what was expected.
+#[test]
+fn a_link_that_cannot_open_is_an_error_at_start() {
+    let busy = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = busy.local_addr().unwrap().port();
+    let state = std::env::temp_dir().join(format!("e2e-busy-{}", std::process::id()));
+    for (gcs, expect) in [
+        (
+            format!("tcpin:127.0.0.1:{port}"),
+            format!("GCS link tcpin:127.0.0.1:{port}"),
+        ),
+        (
+            format!("127.0.0.1:{port}"),
+            format!("tcpout:127.0.0.1:{port}"),
+        ),
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_autopilot"))
+            .args(["--plant", "tcpout:127.0.0.1:9"])
+            .args(["--gcs", &gcs])
+            .arg("--state-dir")
+            .arg(&state)
+            .env("RUST_LOG", "warn")
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let end = std::time::Instant::now() + Duration::from_secs(10);
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break Some(s);
+            }
+            if std::time::Instant::now() > end {
+                let _ = child.kill();
+                let _ = child.wait();
+                break None;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        let mut err = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+        assert!(
+            status.is_some_and(|s| !s.success()),
+            "{gcs}: the daemon kept running or succeeded: {err}"
+        );
+        assert!(err.contains(&expect), "{gcs}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&state);
+}

@@ -43,9 +43,19 @@ impl FromStr for Address {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, String> {
+        const KINDS: &str = "tcpin, tcpout, udpin, udpout, udpbcast or serial";
         let (kind, rest) = s
             .split_once(':')
             .ok_or_else(|| format!("{s:?}: expected KIND:HOST:PORT, e.g. tcpin:0.0.0.0:4560"))?;
+        if !matches!(
+            kind,
+            "tcpin" | "tcpout" | "udpin" | "udpout" | "udpbcast" | "serial"
+        ) {
+            return Err(format!(
+                "{s:?}: expected KIND:HOST:PORT with KIND one of {KINDS} \
+                 (e.g. tcpout:{s} to connect to it, tcpin:{s} to listen on it)"
+            ));
+        }
         if kind == "serial" {
             return match rest.rsplit_once(':') {
                 Some((dev, baud)) if !dev.is_empty() => baud
@@ -73,9 +83,7 @@ impl FromStr for Address {
             "tcpout" => Ok(Address::TcpOut(rest)),
             "udpin" => Ok(Address::UdpIn(rest)),
             "udpout" | "udpbcast" => Ok(Address::UdpOut(rest)),
-            other => Err(format!(
-                "{s:?}: unknown link kind {other:?} (use tcpin, tcpout, udpin, udpout, udpbcast or serial)"
-            )),
+            _ => unreachable!("kind checked above"),
         }
     }
 }
@@ -264,8 +272,11 @@ mod tests {
             "bogus:1.2.3.4:5"
                 .parse::<Address>()
                 .unwrap_err()
-                .contains("unknown link kind")
+                .contains("KIND one of tcpin, tcpout")
         );
+        // A bare HOST:PORT names the kinds and shows the address with one.
+        let e = "127.0.0.1:5760".parse::<Address>().unwrap_err();
+        assert!(e.contains("tcpout:127.0.0.1:5760"), "{e}");
         assert!("tcpin:host:port".parse::<Address>().is_err());
     }
 

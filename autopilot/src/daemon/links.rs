@@ -114,22 +114,28 @@ where
     }
 }
 
-/// Opens a ground-station link; `bound` receives the local address of a listening link
-/// (for `listening on ...`). Runs until the process ends.
-pub async fn gcs(
-    addr: Address,
-    ids: Ids,
-    core: mpsc::Sender<Inbound>,
-    bound: mpsc::UnboundedSender<String>,
-) -> std::io::Result<()> {
-    match addr {
-        Address::UdpIn(a) => {
-            let sock = UdpSocket::bind(resolve(&a)?).await?;
-            let _ = bound.send(format!("udpin:{}", sock.local_addr()?));
-            udp(sock, None, ids.next(), core).await
-        }
+/// A ground-station link opened at start: its socket bound, its peer resolved.
+#[derive(Debug)]
+pub enum Bound {
+    /// `udpin:` (peer learned from the sender) or `udpout:`/`udpbcast:` (fixed peer).
+    Udp(UdpSocket, Option<SocketAddr>),
+    /// `tcpin:`: any number of clients.
+    TcpIn(TcpListener),
+    /// `tcpout:`: the server's address, resolved once at start and again at each
+    /// reconnection.
+    TcpOut(String),
+    /// `serial:DEVICE:BAUD`.
+    Serial(String, u32),
+}
+
+/// Binds (or resolves) a ground-station link at start, so that a busy port or a host
+/// that does not resolve stops the daemon with the link's name rather than leaving it
+/// unreachable. A serial device may be absent at start (it is reopened until it comes).
+pub async fn bind(addr: &Address) -> std::io::Result<Bound> {
+    Ok(match addr {
+        Address::UdpIn(a) => Bound::Udp(UdpSocket::bind(resolve(a)?).await?, None),
         Address::UdpOut(a) => {
-            let peer = resolve(&a)?;
+            let peer = resolve(a)?;
             let any: SocketAddr = if peer.is_ipv4() {
                 "0.0.0.0:0"
             } else {
@@ -140,11 +146,34 @@ pub async fn gcs(
             let sock = UdpSocket::bind(any).await?;
             // `udpbcast:` sends to a broadcast address.
             sock.set_broadcast(true)?;
-            udp(sock, Some(peer), ids.next(), core).await
+            Bound::Udp(sock, Some(peer))
         }
-        Address::TcpIn(a) => {
-            let listener = TcpListener::bind(resolve(&a)?).await?;
-            let _ = bound.send(format!("tcpin:{}", listener.local_addr()?));
+        Address::TcpIn(a) => Bound::TcpIn(TcpListener::bind(resolve(a)?).await?),
+        Address::TcpOut(a) => {
+            resolve(a)?;
+            Bound::TcpOut(a.clone())
+        }
+        Address::Serial(dev, baud) => Bound::Serial(dev.clone(), *baud),
+    })
+}
+
+/// Serves a bound ground-station link until the process ends; `ready` receives the
+/// local address of a listening link (for `listening on ...`).
+pub async fn serve(
+    bound: Bound,
+    ids: Ids,
+    core: mpsc::Sender<Inbound>,
+    ready: mpsc::UnboundedSender<String>,
+) -> std::io::Result<()> {
+    match bound {
+        Bound::Udp(sock, peer) => {
+            if peer.is_none() {
+                let _ = ready.send(format!("udpin:{}", sock.local_addr()?));
+            }
+            udp(sock, peer, ids.next(), core).await
+        }
+        Bound::TcpIn(listener) => {
+            let _ = ready.send(format!("tcpin:{}", listener.local_addr()?));
             loop {
                 let (stream, peer) = listener.accept().await?;
                 info!(%peer, "ground station connected over TCP");
@@ -156,7 +185,7 @@ pub async fn gcs(
                 });
             }
         }
-        Address::TcpOut(a) => {
+        Bound::TcpOut(a) => {
             let name = format!("tcpout {a}");
             reconnecting(
                 &name,
@@ -171,7 +200,7 @@ pub async fn gcs(
             .await;
             Ok(())
         }
-        Address::Serial(dev, baud) => {
+        Bound::Serial(dev, baud) => {
             // A radio or cable that comes and goes.
             let name = format!("serial {dev}");
             reconnecting(

@@ -8,6 +8,7 @@ use std::future::Future;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+use anyhow::Context;
 use link::Address;
 use mavlink::dialects::common::{self as mav, MavMessage};
 use tokio::sync::mpsc;
@@ -84,10 +85,13 @@ pub async fn run(
     let ids = Ids::default();
     for g in &opts.gcs {
         let addr: Address = g.parse().map_err(anyhow::Error::msg)?;
+        let bound = links::bind(&addr)
+            .await
+            .with_context(|| format!("GCS link {g}"))?;
         let (ids, gcs_tx, ready) = (ids.clone(), gcs_tx.clone(), ready.clone());
         let name = g.clone();
         tokio::spawn(async move {
-            if let Err(e) = links::gcs(addr, ids, gcs_tx, ready).await {
+            if let Err(e) = links::serve(bound, ids, gcs_tx, ready).await {
                 warn!("GCS link {name}: {e}");
             }
         });
