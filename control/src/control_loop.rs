@@ -51,9 +51,6 @@ pub struct Manual {
 pub struct Step {
     /// The controller's output (law force, estimate, filter bandwidth).
     pub output: Output,
-    /// The earth-frame force asked of the allocation (the law's, with manual axes
-    /// replaced) (N, N m).
-    pub force: Vector4,
     /// Thrust per thruster, within limits, probe included (N).
     pub thrust: Vector6,
     /// Body wrench those thrusts achieve (N, N m).
@@ -150,7 +147,6 @@ impl ControlLoop {
         }
         Ok(Step {
             output,
-            force,
             thrust: a.thrust,
             achieved: a.achieved,
             saturated: a.saturated,

@@ -9,6 +9,7 @@
 //! pose, `nu = [u, v, w, r]` the body-frame velocity.
 
 pub mod config;
+pub mod embedded;
 pub mod frame;
 pub mod integrate;
 pub mod kinematics;

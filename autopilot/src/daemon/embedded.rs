@@ -2,20 +2,16 @@
 //! that the daemon and `autopilot sim` read, so that both run from any directory.
 //! `--config FILE` (and `autopilot sim --scenario FILE`) read files instead.
 
-use std::path::{Component, Path, PathBuf};
+use std::path::Path;
+
+use model::embedded::{Embedded, ROOT};
 
 use plant_sim::Scenario;
 
 use super::config::{AutopilotConfig, DaemonConfig};
 
-macro_rules! embed {
-    ($($rel:literal),* $(,)?) => {
-        &[$(($rel, include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/", $rel)))),*]
-    };
-}
-
 /// Every embedded file, relative to `config/`.
-const FILES: &[(&str, &str)] = embed!(
+const FILES: Embedded = model::embed_config!(
     "autopilot.toml",
     "vehicle.toml",
     "frames/vectored6.toml",
@@ -24,32 +20,9 @@ const FILES: &[(&str, &str)] = embed!(
     "scenarios/dive.toml",
 );
 
-/// Virtual root of the embedded files, as error messages name them.
-pub const ROOT: &str = "config";
-
-/// An embedded file by its path under [`ROOT`] (`config/vehicle.toml`, or
-/// `config/scenarios/../vehicle.toml`).
+/// An embedded file by its path under `config/` (loaders resolve `..` first).
 pub fn read(path: &Path) -> std::io::Result<String> {
-    let mut rel = PathBuf::new();
-    for c in path.strip_prefix(ROOT).unwrap_or(path).components() {
-        match c {
-            Component::ParentDir => {
-                rel.pop();
-            }
-            Component::Normal(n) => rel.push(n),
-            _ => {}
-        }
-    }
-    FILES
-        .iter()
-        .find(|(name, _)| Path::new(name) == rel)
-        .map(|(_, text)| (*text).to_string())
-        .ok_or_else(|| {
-            std::io::Error::new(
-                std::io::ErrorKind::NotFound,
-                format!("{} is not embedded", path.display()),
-            )
-        })
+    FILES.read(path)
 }
 
 /// The embedded `autopilot.toml` and the files it names, checked.

@@ -4,19 +4,14 @@
 
 use std::path::{Path, PathBuf};
 
+use model::embedded::{Embedded, ROOT};
 use plant_sim::Scenario;
 
 use crate::Error;
 use control::{ControllerSpec, ControllersFile};
 
-macro_rules! embed {
-    ($($rel:literal),* $(,)?) => {
-        &[$(($rel, include_str!(concat!("../../../config/", $rel)))),*]
-    };
-}
-
 /// Every file the reproduction reads, relative to `config/`.
-const EMBEDDED: &[(&str, &str)] = embed!(
+const EMBEDDED: Embedded = model::embed_config!(
     "vehicle.toml",
     "frames/paper.toml",
     "controllers.toml",
@@ -34,9 +29,6 @@ pub struct Inputs {
     dir: Option<PathBuf>,
     controllers: Vec<ControllerSpec>,
 }
-
-/// Virtual root of the embedded files, used in error messages.
-const ROOT: &str = "config";
 
 impl Inputs {
     /// The configuration embedded in the binary.
@@ -69,15 +61,9 @@ impl Inputs {
         if self.dir.is_some() {
             return std::fs::read_to_string(path);
         }
-        let rel = path.strip_prefix(ROOT).unwrap_or(path);
         EMBEDDED
-            .iter()
-            .find(|(name, _)| Path::new(name) == rel)
-            .map(|(_, text)| text.to_string())
-            .or_else(|| std::fs::read_to_string(path).ok())
-            .ok_or_else(|| {
-                std::io::Error::new(std::io::ErrorKind::NotFound, "not an embedded file")
-            })
+            .read(path)
+            .or_else(|e| std::fs::read_to_string(path).map_err(|_| e))
     }
 
     /// Loads `scenarios/NAME.toml`.
