@@ -12,7 +12,7 @@ use mission::files;
 use mission::home::{from_wire, to_wire};
 use mission::items::{Item, MissionResult};
 use mission::protocol::{In, MissionType, Out as MOut};
-use mission::{HomeItem, Origin};
+use mission::{HomeItem, Numbering, Origin};
 
 mod common;
 
@@ -63,6 +63,7 @@ fn upload_wire(r: &mut Rig, items: &[Item]) -> MissionResult {
     r.gcs(GcsInput::Mission(In::Count {
         count: items.len() as u16,
         mission_type: MissionType::Mission,
+        numbering: Numbering::HomeAtZero,
     }));
     for _ in 0..=items.len() {
         if let Some(a) = acks(r).first() {
@@ -91,6 +92,7 @@ fn download_wire(r: &mut Rig) -> Vec<Item> {
     r.outs.clear();
     r.gcs(GcsInput::Mission(In::RequestList {
         mission_type: MissionType::Mission,
+        numbering: Numbering::HomeAtZero,
     }));
     let count = r
         .outs

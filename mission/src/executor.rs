@@ -215,6 +215,22 @@ impl Executor {
         }
     }
 
+    /// An executor without items flying one return from the reference position `pos`
+    /// (m, NED) at `t` (s), as a NAV_RETURN_TO_LAUNCH item does: a leg to `home` (m),
+    /// facing it when it is farther than 0.5 m, then up to the surface (z = 0) there,
+    /// then a hold. Its only event is [`Event::Finished`], once within the acceptance
+    /// radius of the surface point; its state is [`State::Complete`] from then on.
+    pub fn return_home(t: f64, pos: [f64; 3], home: [f64; 3], limits: PathLimits) -> Self {
+        let mut e = Executor::new(&Mission::default(), None, limits);
+        e.t = t;
+        e.state = State::Active;
+        // Room for the arrival's event now, so that the step that arrives does not
+        // allocate.
+        e.events.reserve(1);
+        e.travel_home(pos, home);
+        e
+    }
+
     /// Number of items.
     pub fn total(&self) -> u16 {
         self.items.len() as u16
@@ -375,11 +391,7 @@ impl Executor {
                     return;
                 }
                 Some(Command::ReturnToLaunch) => {
-                    let home = self.home.unwrap_or(pos);
-                    if !self.yaw_locked && (home[0] - pos[0]).hypot(home[1] - pos[1]) > 0.5 {
-                        self.yaw = Some((home[1] - pos[1]).atan2(home[0] - pos[0]));
-                    }
-                    self.travel(pos, home, Then::Surface);
+                    self.travel_home(pos, self.home.unwrap_or(pos));
                     return;
                 }
                 None => {}
@@ -396,6 +408,16 @@ impl Executor {
         self.events
             .push_back(Event::Text("Mission loops without moving: stopped".into()));
         self.finish(pos);
+    }
+
+    /// A return's first leg, from `pos` to `home` (m), facing home when it is farther
+    /// than 0.5 m horizontally (unless a CONDITION_YAW holds the heading); the surface
+    /// at its end follows.
+    fn travel_home(&mut self, pos: [f64; 3], home: [f64; 3]) {
+        if !self.yaw_locked && (home[0] - pos[0]).hypot(home[1] - pos[1]) > 0.5 {
+            self.yaw = Some((home[1] - pos[1]).atan2(home[0] - pos[0]));
+        }
+        self.travel(pos, home, Then::Surface);
     }
 
     fn travel(&mut self, from: [f64; 3], to: [f64; 3], then: Then) {
@@ -456,7 +478,10 @@ impl Executor {
                         }
                         Then::Surface => self.travel(pos, [pos[0], pos[1], 0.0], Then::Finish),
                         Then::Finish => {
-                            self.events.push_back(Event::Reached(self.current as u16));
+                            // A return outside the items (`return_home`) reaches none.
+                            if self.current < self.items.len() {
+                                self.events.push_back(Event::Reached(self.current as u16));
+                            }
                             self.finish(pos);
                         }
                         Then::Hold(_) => {}

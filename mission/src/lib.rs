@@ -1,7 +1,8 @@
 //! Missions: items, the MAVLink mission protocol state machine, mission files, and the
-//! executor that flies a mission (its legs are `guidance` profiles). On the wire and in
-//! files the home is item 0, as ArduPilot numbers a mission ([`home`]); the stored
-//! mission holds the items alone.
+//! executor that flies a mission (its legs are `guidance` profiles). In files the home is
+//! item 0, as ArduPilot numbers a mission; on the wire each transfer is numbered that
+//! way or from 0 without a home, as PX4 does ([`home`]); the stored mission holds the
+//! items alone.
 //!
 //! All pure: time comes in as arguments, no sockets (the daemon converts MAVLink
 //! messages to and from [`protocol::In`] and [`protocol::Out`]).
@@ -12,7 +13,7 @@ pub mod home;
 pub mod items;
 pub mod protocol;
 
-pub use home::HomeItem;
+pub use home::{HomeItem, Numbering};
 pub use items::{Item, Mission, MissionResult, Origin};
 
 /// Errors of the mission crate.

@@ -6,142 +6,48 @@
 //! specifies: 250 ms for an item the vehicle requested, 1500 ms for other answers, 5
 //! retries, then the transfer fails.
 //!
-//! Sequence numbers are ArduPilot's ([`crate::home`]): 0 is the home position, the
-//! stored items follow from 1, and MISSION_COUNT counts both.
+//! Each transfer numbers its items in the [`Numbering`] of the message that starts it
+//! (`numbering` of [`In::Count`] for an upload, of [`In::RequestList`] for a download),
+//! which whoever builds the [`In`] chooses (the daemon, by the ground station's
+//! convention); every sequence and count of the transfer, sent or received, is in that
+//! numbering, and the stored mission is the same either way:
+//!
+//! * [`Numbering::HomeAtZero`], ArduPilot's: sequence 0 is the home position, the
+//!   stored items follow from 1, MISSION_COUNT counts both, and a DO_JUMP's target is
+//!   renumbered between the two;
+//! * [`Numbering::FromZero`], PX4's: sequence `i` is stored item `i`, MISSION_COUNT is
+//!   the number of items, no home item.
+//!
+//! The transfers:
 //!
 //! * Upload: MISSION_COUNT, then the vehicle requests each item (MISSION_REQUEST_INT) and
 //!   checks it; an item it refuses ends the upload with that error and its sequence
-//!   number. Item 0 is only checked for being well formed ([`check_home`]) and is not
-//!   stored: the vehicle keeps its own home, as ArduPilot does. Items out of sequence
-//!   are ignored and the expected one requested again. The new mission replaces the old
-//!   only after the last item, atomically; a refused, timed-out or interrupted upload
-//!   leaves the old one untouched. A second peer starting an upload meanwhile is
-//!   DENIED; the same peer sending a new COUNT restarts. COUNT 0 clears, and so does
-//!   COUNT 1 (home only) once its item 0 is in.
-//! * Download: MISSION_REQUEST_LIST, MISSION_COUNT (items + 1, also with no mission),
-//!   items on request (INT or legacy), the peer's MISSION_ACK. Item 0 is the home given
-//!   by [`Protocol::set_home`], else the origin of the limits on the surface, else
-//!   0, 0, 0. The items come from a snapshot taken at the request, so a download is
-//!   consistent even if an upload lands meanwhile.
+//!   number. Under HomeAtZero item 0 is only checked for being well formed
+//!   ([`check_home`]) and is not stored: the vehicle keeps its own home, as ArduPilot
+//!   does. Items out of sequence are ignored and the expected one requested again. The
+//!   new mission replaces the old only after the last item, atomically; a refused,
+//!   timed-out or interrupted upload leaves the old one untouched. A second peer
+//!   starting an upload meanwhile is DENIED; the same peer sending a new COUNT restarts.
+//!   At most [`MAX_ITEMS`] stored items, else NO_SPACE. COUNT 0 clears, and so does a
+//!   HomeAtZero COUNT 1 (home only) once its item 0 is in.
+//! * Download: MISSION_REQUEST_LIST, MISSION_COUNT (also with no mission: 1 under
+//!   HomeAtZero, 0 under FromZero), items on request (INT or legacy), the peer's
+//!   MISSION_ACK. Under HomeAtZero item 0 is the home given by [`Protocol::set_home`],
+//!   else the origin of the limits on the surface, else 0, 0, 0. The items come from a
+//!   snapshot taken at the request, so a download is consistent even if an upload
+//!   lands meanwhile. A request from a peer with no download open is answered from the
+//!   stored mission under HomeAtZero, there being no transfer to give the numbering.
 //! * `mission_type` other than MISSION (fence, rally) is UNSUPPORTED.
 
 use std::collections::VecDeque;
 use std::time::Duration;
 
-use crate::home::{HomeItem, check_home, from_wire, stored_seq, to_wire, wire_seq};
+use crate::home::{HomeItem, Numbering, check_home, wire_seq};
 use crate::items::{Item, Limits, Mission, MissionResult, check_mission};
 
-/// Who sent a message and where to answer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct Peer {
-    /// Link id (of the daemon).
-    pub link: u32,
-    /// System id.
-    pub system: u8,
-    /// Component id.
-    pub component: u8,
-}
+mod messages;
 
-/// MAV_MISSION_TYPE, reduced to what matters here.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum MissionType {
-    /// MAV_MISSION_TYPE_MISSION.
-    Mission,
-    /// Fence, rally, or anything else (the MAV_MISSION_TYPE number): unsupported.
-    Other(u8),
-}
-
-/// A mission-protocol message received.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum In {
-    /// MISSION_COUNT.
-    Count {
-        /// Items to come, home included.
-        count: u16,
-        /// Type.
-        mission_type: MissionType,
-    },
-    /// MISSION_ITEM_INT (`int`) or legacy MISSION_ITEM, converted to the INT form.
-    Item {
-        /// Sequence.
-        seq: u16,
-        /// The item.
-        item: Item,
-        /// Type.
-        mission_type: MissionType,
-    },
-    /// MISSION_REQUEST_INT (`int`) or legacy MISSION_REQUEST.
-    Request {
-        /// Sequence.
-        seq: u16,
-        /// Answer with MISSION_ITEM_INT.
-        int: bool,
-        /// Type.
-        mission_type: MissionType,
-    },
-    /// MISSION_REQUEST_LIST.
-    RequestList {
-        /// Type.
-        mission_type: MissionType,
-    },
-    /// MISSION_ACK from the peer (end of a download).
-    Ack {
-        /// Type.
-        mission_type: MissionType,
-    },
-    /// MISSION_CLEAR_ALL.
-    ClearAll {
-        /// Type.
-        mission_type: MissionType,
-    },
-}
-
-/// A message to send.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Out {
-    /// MISSION_REQUEST_INT for an item of an upload.
-    Request {
-        /// Sequence.
-        seq: u16,
-    },
-    /// MISSION_COUNT of a download.
-    Count {
-        /// Items, home included.
-        count: u16,
-        /// The mission's id.
-        opaque_id: u32,
-    },
-    /// An item of a download.
-    Item {
-        /// Sequence.
-        seq: u16,
-        /// The item.
-        item: Item,
-        /// As MISSION_ITEM_INT (else legacy MISSION_ITEM).
-        int: bool,
-    },
-    /// MISSION_ACK.
-    Ack {
-        /// Result.
-        result: MissionResult,
-        /// Id of the stored mission (the new one after a successful upload).
-        opaque_id: u32,
-        /// The request's type, echoed.
-        mission_type: MissionType,
-    },
-}
-
-/// What happened to the stored mission.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Event {
-    /// A new mission replaced the old (persist it).
-    Replaced,
-    /// The mission was cleared (persist it).
-    Cleared,
-    /// An upload failed (for a STATUSTEXT): the result and the wire sequence of the
-    /// item concerned.
-    UploadFailed(MissionResult, u16),
-}
+pub use messages::{Event, In, MissionType, Out, Peer};
 
 /// Time allowed for an item the vehicle requested.
 pub const ITEM_TIMEOUT: Duration = Duration::from_millis(250);
@@ -155,7 +61,8 @@ pub const MAX_ITEMS: u16 = 1000;
 #[derive(Debug, Clone)]
 struct Upload {
     peer: Peer,
-    /// Wire count: home and items.
+    numbering: Numbering,
+    /// The COUNT received, in `numbering`.
     count: u16,
     /// The wire sequence to come next.
     next: u16,
@@ -167,6 +74,7 @@ struct Upload {
 #[derive(Debug, Clone)]
 struct Download {
     peer: Peer,
+    numbering: Numbering,
     mission: Mission,
     home: Item,
     /// What was sent last: None = the COUNT, Some(seq) = an item.
@@ -175,17 +83,15 @@ struct Download {
     deadline: Duration,
 }
 
-/// Item `seq` of the wire form of `mission` with `home` at 0.
-fn wire_item(mission: &Mission, home: Item, seq: u16) -> Option<Item> {
-    match stored_seq(seq) {
+/// Item `seq` of `mission` numbered by `numbering` (`home` at 0 under HomeAtZero).
+fn wire_item(mission: &Mission, home: Item, numbering: Numbering, seq: u16) -> Option<Item> {
+    match numbering.stored_seq(seq) {
         None => Some(home),
-        Some(i) => mission.items.get(i as usize).copied().map(to_wire),
+        Some(i) => mission
+            .items
+            .get(i as usize)
+            .map(|&item| numbering.to_wire(item)),
     }
-}
-
-/// MISSION_COUNT of `mission`: its items and home.
-fn wire_count(mission: &Mission) -> u16 {
-    wire_seq(mission.items.len() as u16)
 }
 
 /// The mission protocol and the stored mission.
@@ -246,7 +152,7 @@ impl Protocol {
     }
 
     /// Replaces the stored mission with stored `items` (preloading a file). Checked like
-    /// an upload; an error names the item's wire sequence.
+    /// an upload; an error names the item's sequence as a file numbers it (HomeAtZero).
     pub fn load(&mut self, items: Vec<Item>) -> Result<(), (u16, MissionResult)> {
         check_mission(&items, &self.limits).map_err(|(i, e)| (wire_seq(i), e))?;
         self.commit(items);
@@ -293,13 +199,15 @@ impl Protocol {
         let unsupported = |t: MissionType| t != MissionType::Mission;
         match msg {
             In::Count { mission_type, .. }
-            | In::RequestList { mission_type }
+            | In::RequestList { mission_type, .. }
             | In::ClearAll { mission_type }
                 if unsupported(mission_type) =>
             {
                 self.ack(peer, MissionResult::Unsupported, mission_type);
             }
-            In::Count { count, .. } => {
+            In::Count {
+                count, numbering, ..
+            } => {
                 if self.upload.as_ref().is_some_and(|u| u.peer != peer) {
                     self.ack(peer, MissionResult::Denied, MissionType::Mission);
                     return;
@@ -308,14 +216,15 @@ impl Protocol {
                 if count == 0 {
                     self.commit(Vec::new());
                     self.ack(peer, MissionResult::Accepted, MissionType::Mission);
-                } else if count > wire_seq(MAX_ITEMS) {
+                } else if numbering.items(count) > usize::from(MAX_ITEMS) {
                     self.ack(peer, MissionResult::NoSpace, MissionType::Mission);
                 } else {
                     self.upload = Some(Upload {
                         peer,
+                        numbering,
                         count,
                         next: 0,
-                        items: Vec::with_capacity(count as usize - 1),
+                        items: Vec::with_capacity(numbering.items(count)),
                         retries: 0,
                         deadline: now + ITEM_TIMEOUT,
                     });
@@ -323,14 +232,16 @@ impl Protocol {
                 }
             }
             In::Item { seq, item, .. } => self.upload_item(peer, seq, item, now),
-            In::RequestList { .. } => {
+            In::RequestList { numbering, .. } => {
                 self.downloads.retain(|d| d.peer != peer);
-                let count = wire_count(&self.mission);
+                let count = numbering.count(self.mission.items.len());
                 let opaque_id = self.mission.opaque_id;
                 self.send(peer, Out::Count { count, opaque_id });
-                // Home is always there to be read, so every download has an item.
+                // Open until the peer's ACK, even with nothing to request (a FromZero
+                // COUNT 0): the COUNT is sent again until then.
                 self.downloads.push(Download {
                     peer,
+                    numbering,
                     mission: self.mission.clone(),
                     home: self.home_item(),
                     last: None,
@@ -349,7 +260,7 @@ impl Protocol {
                 }
                 let item = match self.downloads.iter_mut().find(|d| d.peer == peer) {
                     Some(d) => {
-                        let item = wire_item(&d.mission, d.home, seq);
+                        let item = wire_item(&d.mission, d.home, d.numbering, seq);
                         if item.is_some() {
                             d.last = Some((seq, int));
                             d.retries = 0;
@@ -357,8 +268,9 @@ impl Protocol {
                         }
                         item
                     }
-                    // A request outside a listed download: answer from the stored mission.
-                    None => wire_item(&self.mission, self.home_item(), seq),
+                    // A request outside a listed download: answer from the stored mission,
+                    // in the default numbering as no transfer gives one.
+                    None => wire_item(&self.mission, self.home_item(), Numbering::default(), seq),
                 };
                 match item {
                     Some(item) => self.send(peer, Out::Item { seq, item, int }),
@@ -383,12 +295,13 @@ impl Protocol {
             self.send(peer, Out::Request { seq: next });
             return;
         }
-        // Item 0 is the planner's home: checked for its form, then dropped.
-        let checked = match stored_seq(seq) {
+        // Under HomeAtZero item 0 is the planner's home: checked for its form, then
+        // dropped.
+        let checked = match up.numbering.stored_seq(seq) {
             None => check_home(&item).map(|()| None),
             Some(_) => {
-                let stored = from_wire(item);
-                let n = up.count as usize - 1;
+                let stored = up.numbering.from_wire(item);
+                let n = up.numbering.items(up.count);
                 stored.check(n, &self.limits).map(|()| Some(stored))
             }
         };
@@ -416,7 +329,8 @@ impl Protocol {
                 self.ack(peer, MissionResult::Accepted, MissionType::Mission);
             }
             Err((i, e)) => {
-                self.events.push_back(Event::UploadFailed(e, wire_seq(i)));
+                let seq = up.numbering.wire_seq(i);
+                self.events.push_back(Event::UploadFailed(e, seq));
                 self.ack(peer, e, MissionType::Mission);
             }
         }
@@ -456,7 +370,7 @@ impl Protocol {
                 None => (
                     d.peer,
                     Out::Count {
-                        count: wire_count(&d.mission),
+                        count: d.numbering.count(d.mission.items.len()),
                         opaque_id: d.mission.opaque_id,
                     },
                 ),
@@ -464,7 +378,7 @@ impl Protocol {
                     d.peer,
                     Out::Item {
                         seq,
-                        item: wire_item(&d.mission, d.home, seq).expect("sent before"),
+                        item: wire_item(&d.mission, d.home, d.numbering, seq).expect("sent before"),
                         int,
                     },
                 ),

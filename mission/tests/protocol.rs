@@ -1,9 +1,9 @@
 //! The mission protocol state machine: scripted transfers and random message sequences.
 //! Sequence numbers are ArduPilot's: 0 is the home, the items follow from 1.
 
-use mission::Mission;
 use mission::items::{Item, MissionResult, check_mission};
 use mission::protocol::{Event, In, MissionType, Out, Peer, Protocol};
+use mission::{Mission, Numbering};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
@@ -29,7 +29,14 @@ fn upload_then_download_returns_every_field() {
     assert_eq!(p.mission().items, items, "the planner's home is not stored");
     let id = p.mission().opaque_id;
     assert_ne!(id, 0);
-    p.handle(B, In::RequestList { mission_type: MIS }, ms(10));
+    p.handle(
+        B,
+        In::RequestList {
+            mission_type: MIS,
+            numbering: Numbering::HomeAtZero,
+        },
+        ms(10),
+    );
     assert_eq!(
         drain(&mut p),
         vec![(
@@ -131,6 +138,7 @@ fn a_second_ground_station_is_denied_and_the_first_goes_on() {
         In::Count {
             count: 3,
             mission_type: MIS,
+            numbering: Numbering::HomeAtZero,
         },
         ms(0),
     );
@@ -152,6 +160,7 @@ fn a_second_ground_station_is_denied_and_the_first_goes_on() {
         In::Count {
             count: 1,
             mission_type: MIS,
+            numbering: Numbering::HomeAtZero,
         },
         ms(20),
     );
@@ -187,6 +196,7 @@ fn a_new_count_restarts_and_out_of_sequence_items_are_re_requested() {
         In::Count {
             count: 5,
             mission_type: MIS,
+            numbering: Numbering::HomeAtZero,
         },
         ms(0),
     );
@@ -227,6 +237,7 @@ fn an_upload_that_stalls_times_out_after_five_retries() {
         In::Count {
             count: 3,
             mission_type: MIS,
+            numbering: Numbering::HomeAtZero,
         },
         ms(1000),
     );
@@ -267,9 +278,11 @@ fn fence_and_rally_are_unsupported_and_count_zero_clears() {
         In::Count {
             count: 2,
             mission_type: MissionType::Other(1),
+            numbering: Numbering::HomeAtZero,
         },
         In::RequestList {
             mission_type: MissionType::Other(2),
+            numbering: Numbering::HomeAtZero,
         },
     ] {
         p.handle(A, m, ms(0));
@@ -329,10 +342,10 @@ fn any_item() -> impl Strategy<Value = Item> {
 fn any_step() -> impl Strategy<Value = Step> {
     let ty = prop_oneof![8 => Just(MissionType::Mission), 1 => Just(MissionType::Other(1))];
     prop_oneof![
-        1 => (0u8..3, 0u16..5, ty.clone()).prop_map(|(p, count, mission_type)| Step::Msg(p, In::Count { count, mission_type })),
+        1 => (0u8..3, 0u16..5, ty.clone()).prop_map(|(p, count, mission_type)| Step::Msg(p, In::Count { count, mission_type, numbering: Numbering::HomeAtZero })),
         4 => (0u8..3, 0u16..6, any_item()).prop_map(|(p, seq, item)| Step::Msg(p, In::Item { seq, item, mission_type: MissionType::Mission })),
         1 => (0u8..3, 0u16..6, any::<bool>()).prop_map(|(p, seq, int)| Step::Msg(p, In::Request { seq, int, mission_type: MissionType::Mission })),
-        1 => (0u8..3, ty.clone()).prop_map(|(p, mission_type)| Step::Msg(p, In::RequestList { mission_type })),
+        1 => (0u8..3, ty.clone()).prop_map(|(p, mission_type)| Step::Msg(p, In::RequestList { mission_type, numbering: Numbering::HomeAtZero })),
         1 => (0u8..3).prop_map(|p| Step::Msg(p, In::Ack { mission_type: MissionType::Mission })),
         1 => (0u8..3).prop_map(|p| Step::Msg(p, In::ClearAll { mission_type: MissionType::Mission })),
         1 => (0u64..2000).prop_map(Step::Wait),

@@ -4,7 +4,7 @@
 
 use mission::items::{Item, Limits, MissionResult};
 use mission::protocol::{Event, In, Out, Protocol};
-use mission::{HomeItem, Mission};
+use mission::{HomeItem, Mission, Numbering};
 
 mod common;
 
@@ -21,7 +21,14 @@ fn a_download_starts_with_the_vehicles_home() {
         Some(MissionResult::Accepted)
     );
     assert_eq!(p.mission().items, items, "the planner's home is not stored");
-    p.handle(B, In::RequestList { mission_type: MIS }, ms(10));
+    p.handle(
+        B,
+        In::RequestList {
+            mission_type: MIS,
+            numbering: Numbering::HomeAtZero,
+        },
+        ms(10),
+    );
     assert!(matches!(
         drain(&mut p).as_slice(),
         [(_, Out::Count { count: 3, .. })]
@@ -41,7 +48,14 @@ fn a_download_starts_with_the_vehicles_home() {
         alt: -1.5,
     };
     p.set_home(Some(set));
-    p.handle(B, In::RequestList { mission_type: MIS }, ms(20));
+    p.handle(
+        B,
+        In::RequestList {
+            mission_type: MIS,
+            numbering: Numbering::HomeAtZero,
+        },
+        ms(20),
+    );
     drain(&mut p);
     assert_eq!(request(&mut p, B, 0), set.item());
     // No origin and no home: 0, 0, 0.
@@ -52,7 +66,14 @@ fn a_download_starts_with_the_vehicles_home() {
             ..LIMITS
         },
     );
-    bare.handle(B, In::RequestList { mission_type: MIS }, ms(0));
+    bare.handle(
+        B,
+        In::RequestList {
+            mission_type: MIS,
+            numbering: Numbering::HomeAtZero,
+        },
+        ms(0),
+    );
     drain(&mut bare);
     let zero = request(&mut bare, B, 0);
     assert_eq!((zero.x, zero.y, zero.z), (0, 0, 0.0));
@@ -109,7 +130,14 @@ fn count_1_is_an_empty_mission_that_still_downloads_its_home() {
     assert!(out.contains(&(A, Out::Request { seq: 0 })), "{out:?}");
     assert_eq!(last_ack(&out), Some(MissionResult::Accepted));
     assert!(p.mission().items.is_empty());
-    p.handle(B, In::RequestList { mission_type: MIS }, ms(5));
+    p.handle(
+        B,
+        In::RequestList {
+            mission_type: MIS,
+            numbering: Numbering::HomeAtZero,
+        },
+        ms(5),
+    );
     assert!(matches!(
         drain(&mut p).as_slice(),
         [(_, Out::Count { count: 1, .. })]
@@ -146,7 +174,14 @@ fn jump_targets_are_wire_sequences_and_stored_from_zero() {
         0.0,
         "stored: the first item"
     );
-    p.handle(B, In::RequestList { mission_type: MIS }, ms(5));
+    p.handle(
+        B,
+        In::RequestList {
+            mission_type: MIS,
+            numbering: Numbering::HomeAtZero,
+        },
+        ms(5),
+    );
     drain(&mut p);
     assert_eq!(request(&mut p, B, 3), jump(1.0), "downloaded as uploaded");
     // To the home, to itself, past the end.

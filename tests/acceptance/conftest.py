@@ -20,7 +20,9 @@ BIN = Path(os.environ.get("AUV_BIN_DIR", ROOT / "target" / "release"))
 CONFIG = ROOT / "config"
 
 # ArduSub custom modes (what pymavlink's mode_mapping_sub uses).
-MODES = {"STABILIZE": 0, "ALT_HOLD": 2, "AUTO": 3, "GUIDED": 4, "SURFACE": 9, "POSHOLD": 16, "MANUAL": 19}
+# ArduSub's numbers, and RTL at ArduCopter's 6 (ArduSub has none; pymavlink's table
+# does not name it).
+MODES = {"STABILIZE": 0, "ALT_HOLD": 2, "AUTO": 3, "GUIDED": 4, "RTL": 6, "SURFACE": 9, "POSHOLD": 16, "MANUAL": 19}
 
 
 def binary(name):

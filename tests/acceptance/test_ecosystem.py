@@ -166,10 +166,13 @@ def test_standard_modes_as_qgroundcontrol_asks_for_them(stack):
     # QGroundControl asks for index 1, then 2..N; 0 asks for all.
     gcs.send("command_long", 1, 1, ML.MAV_CMD_REQUEST_MESSAGE, 0, 435, 0, 0, 0, 0, 0, 0)
     modes = {m.mode_index: m for m in collect(gcs, "AVAILABLE_MODES")}
-    assert sorted(modes) == list(range(1, 8)) and {m.number_modes for m in modes.values()} == {7}
+    assert sorted(modes) == list(range(1, 9)) and {m.number_modes for m in modes.values()} == {8}
     by_name = {m.mode_name: m for m in modes.values()}
-    assert {n: m.custom_mode for n, m in by_name.items()} == MODES, "ArduSub's numbers"
+    # ArduSub's numbers, and RTL at ArduCopter's 6 (ArduSub has no RTL).
+    assert {n: m.custom_mode for n, m in by_name.items()} == MODES
+    assert [m.custom_mode for _, m in sorted(modes.items())] == sorted(MODES.values()), "by number"
     assert by_name["AUTO"].standard_mode == ML.MAV_STANDARD_MODE_MISSION
+    assert by_name["RTL"].standard_mode == ML.MAV_STANDARD_MODE_SAFE_RECOVERY
     assert by_name["POSHOLD"].standard_mode == ML.MAV_STANDARD_MODE_NON_STANDARD
     gcs.send("command_long", 1, 1, ML.MAV_CMD_REQUEST_MESSAGE, 0, 435, 2, 0, 0, 0, 0, 0)
     one = collect(gcs, "AVAILABLE_MODES")

@@ -66,6 +66,7 @@ def test_qgroundcontrol_connects_to_an_ardusub_vehicle(stack):
         m = gcs.wait("AVAILABLE_MODES", lambda m, i=i: m.mode_index == i, timeout=1.0)
         names[i] = m.mode_name
         acked(gcs, ML.MAV_CMD_REQUEST_MESSAGE, ML.MAV_RESULT_ACCEPTED)
+    # ArduSub's modes the vehicle flies, and RTL (ArduCopter's number 6: ArduSub has none).
     assert sorted(names.values()) == sorted(MODES), "only the modes the vehicle flies"
     # 4. Component metadata and information: UNSUPPORTED at once.
     for msg_id in (397, 395):

@@ -2,16 +2,18 @@
 
 The daemon is started as the README's main command starts it (`autopilot sim`, the
 release binary that `cargo run --release --bin autopilot -- sim` runs, from the
-repository root where that command is typed), on its default links: TCP 5760 (the
-one used here) and UDP out to 14550. No other acceptance test binds those ports (they
-all take free ports), and pytest runs the tests one after the other.
+repository root where that command is typed), on its default links: TCP 5760 and
+5761 (PX4's convention, for MAVSDK), the ones used here, and UDP out to 14550. No
+other acceptance test binds those ports (they all take free ports), and pytest runs
+the tests one after the other.
 The state directory goes to a temporary XDG_DATA_HOME so that no stored parameter or
 mission of the user's own runs is read or changed.
 
 * pymavlink: the first ```python block of the README's "### pymavlink" section, written
   to a file and run with python3; it must print the depth it reached, 2 m.
-* MAVSDK: the ```python block of "### MAVSDK", written to a file and run: it must
-  print the origin, a depth near the surface, the battery and FS_GCS_ACTION.
+* MAVSDK: the ```python block of "### MAVSDK", written to a file and run against the
+  PX4-convention link (TCP 5761): it must print the origin, a depth near the surface,
+  the battery, FS_GCS_ACTION and HOLD (the mode it set).
 * MAVProxy: the ```sh block of "### MAVProxy" (the command line) and its ```text block
   (the console commands, typed once the parameters are in), each command's answer
   checked, then the first waypoint of the survey reached in AUTO (MAVProxy's
@@ -34,6 +36,7 @@ from pymavlink import mavutil
 
 README = ROOT / "README.md"
 GCS_TCP = 5760
+PX4_TCP = 5761  # the PX4-convention link, MAVSDK's
 
 
 def section(title):
@@ -75,14 +78,16 @@ def sim(tmp_path, monkeypatch):
     its log checked for terminal colour codes (stderr is a pipe here)."""
     main = blocks(section("The two commands"), "sh")[0]
     assert "cargo run --release --bin autopilot -- sim" in main, main
-    if not port_free(GCS_TCP):
-        pytest.fail(f"TCP {GCS_TCP} is in use (another `autopilot sim`?): the README's quick start needs it")
+    for port in (GCS_TCP, PX4_TCP):
+        if not port_free(port):
+            pytest.fail(f"TCP {port} is in use (another `autopilot sim`?): the README's quick start needs it")
     monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "xdg"))
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     ap = Process([binary("autopilot"), "sim"], "autopilot sim", cwd=elsewhere)
     try:
         ap.wait_line(rf"listening on tcpin:0\.0\.0\.0:{GCS_TCP}")
+        ap.wait_line(rf"listening on tcpin:127\.0\.0\.1:{PX4_TCP}")
         yield ap
     finally:
         ap.stop()
@@ -126,7 +131,7 @@ def test_readme_mavsdk_quick_start(sim, tmp_path):
     run = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True, timeout=120)
     print(run.stdout, end="")
     assert run.returncode == 0, f"the README's MAVSDK script failed: {run.stderr[-2000:]}"
-    m = re.search(r"(\d+\.\d{5}) (\d+\.\d{5}), depth (-?\d+\.\d+) m, (\d+\.\d) V, FS_GCS_ACTION (\d)", run.stdout)
+    m = re.search(r"(\d+\.\d{5}) (\d+\.\d{5}), depth (-?\d+\.\d+) m, (\d+\.\d) V, FS_GCS_ACTION (\d), HOLD", run.stdout)
     assert m, f"the README's MAVSDK script printed no position line: {run.stdout!r}"
     lat, lon, depth, volts, action = (float(g) for g in m.groups())
     # README's figures: the origin, near the surface, a full pack, FS_GCS_ACTION surface.

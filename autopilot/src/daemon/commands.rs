@@ -125,6 +125,8 @@ pub enum Command {
     },
     /// MAV_CMD_NAV_LAND: surface.
     Land,
+    /// MAV_CMD_NAV_RETURN_TO_LAUNCH: mode RTL, as ArduPilot takes it (no parameters).
+    ReturnToLaunch,
     /// MAV_CMD_MISSION_START: AUTO from item `first` (param1; 0 = the current item).
     MissionStart {
         /// First item.

@@ -269,7 +269,11 @@ fn default_plant() -> String {
     "tcpout:127.0.0.1:4560".into()
 }
 fn default_gcs() -> Vec<String> {
-    vec!["udpout:127.0.0.1:14550".into(), "tcpin:0.0.0.0:5760".into()]
+    vec![
+        "udpout:127.0.0.1:14550".into(),
+        "tcpin:0.0.0.0:5760".into(),
+        "tcpin:127.0.0.1:5761,convention=px4".into(),
+    ]
 }
 fn default_rate() -> f64 {
     200.0

@@ -6,6 +6,7 @@
 //! * [`Guidance`] (`targets.rs`): the reference shaper, the setpoint stream, the sticks;
 //! * [`Failsafes`] (`failsafe.rs`): armed, EMERGENCY, plant link and GCS heartbeat;
 //! * [`Missions`] (`mission_state.rs`): the mission protocol, the executor, the origin;
+//! * [`Rtl`] (`rtl.rs`): the return of mode RTL;
 //! * [`Outbox`] (`outbox.rs`): the output queue and the STATUSTEXT budget;
 //! * [`Services`] (`service_state.rs`): home, the clocks, the battery;
 //! * here: the mode, the parameters and settings, the telemetry scheduler, the loop
@@ -37,11 +38,12 @@ use super::commands::CachedAck;
 use super::config::{DaemonConfig, GcsAction};
 use super::failsafe::Failsafes;
 use super::io::{Dest, Out, Severity, SystemState};
-use super::mission_state::Missions;
+use super::mission_state::{Missions, path_limits};
 use super::modes::FlightMode;
 use super::navigation::Navigation;
 use super::outbox::Outbox;
 use super::params::{Params, Settings};
+use super::rtl::Rtl;
 use super::service_state::Services;
 use super::stats::{LoopReport, LoopStats};
 use super::targets::{Guidance, shaper_limits};
@@ -69,6 +71,8 @@ pub struct Autopilot {
     pub(super) failsafes: Failsafes,
     /// The stored mission, its executor and origin.
     pub(super) missions: Missions,
+    /// RTL's return (none outside RTL).
+    pub(super) rtl: Rtl,
     pub(super) telemetry: Scheduler,
     /// Loop timing (measured by the I/O layer, exported as telemetry).
     pub(super) stats: LoopStats,
@@ -111,6 +115,7 @@ impl Autopilot {
             guidance: Guidance::new(shaper_limits(&settings.reference)),
             failsafes: Failsafes::new(now),
             missions: Missions::new(&settings, origin),
+            rtl: Rtl::default(),
             params,
             settings,
             persist: false,
@@ -227,13 +232,14 @@ impl Autopilot {
     }
 
     /// Re-derives everything that depends on the settings: the law's gains, the gate,
-    /// the detector, the reference limits, the mission limits.
+    /// the detector, the reference limits, the mission and return limits.
     pub(super) fn apply_settings(&mut self) {
         let s = &self.settings;
         self.nav.retune(&s.active_spec(), s.gate);
         self.nav.set_detection(&s.fdi);
         self.guidance.set_limits(shaper_limits(&s.reference));
         self.missions.set_limits(s);
+        self.rtl.set_limits(path_limits(s));
         self.services.set_battery_settings(s.battery);
     }
 
@@ -321,8 +327,8 @@ impl Autopilot {
     }
 
     /// Enters `mode` at vehicle time t (s): the reference restarts from the estimate,
-    /// the setpoint stream is forgotten, and the mission resumes (AUTO) or pauses
-    /// (leaving AUTO).
+    /// the setpoint stream is forgotten, the mission resumes (AUTO) or pauses (leaving
+    /// AUTO), and the return starts (RTL) or stops (leaving RTL).
     pub(super) fn enter_mode(&mut self, mode: FlightMode, t: f64) {
         let est = self
             .nav
@@ -338,6 +344,11 @@ impl Autopilot {
             self.resume_mission(t);
         } else if was == FlightMode::Auto {
             self.pause_mission();
+        }
+        if mode == FlightMode::Rtl {
+            self.start_return(t);
+        } else if was == FlightMode::Rtl {
+            self.rtl.stop();
         }
     }
 

@@ -55,6 +55,9 @@ pub enum Denial {
         /// Altitude (m).
         alt: f64,
     },
+    /// RTL before a home is set.
+    #[error("no home to return to: it is set at arming, or by MAV_CMD_DO_SET_HOME")]
+    NoHomeToReturn,
     /// AUTO without a stored mission.
     #[error("AUTO needs a mission: none is stored")]
     AutoWithoutMission,
@@ -165,6 +168,10 @@ mod tests {
             }
             .to_string(),
             "sent 12 ms ago (at most every 20 ms)"
+        );
+        assert_eq!(
+            Denial::NoHomeToReturn.to_string(),
+            "no home to return to: it is set at arming, or by MAV_CMD_DO_SET_HOME"
         );
         assert_eq!(
             Denial::BadItem {

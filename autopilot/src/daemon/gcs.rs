@@ -221,6 +221,10 @@ impl Autopilot {
                 let r = self.set_mode(FlightMode::Surface.custom_mode());
                 self.deny_with_reason("Surfacing", r)
             }
+            Command::ReturnToLaunch => {
+                let r = self.set_mode(FlightMode::Rtl.custom_mode());
+                self.deny_with_reason("Return to launch", r)
+            }
             Command::MissionStart { first } => {
                 let r = self.mission_start(first);
                 self.deny_with_reason("Mission start", r)
@@ -410,11 +414,15 @@ impl Autopilot {
         self.services.battery_prearm()
     }
 
-    /// Switches to ArduSub custom mode `n`.
+    /// Switches to ArduSub custom mode `n`: AUTO needs a stored mission, RTL a home,
+    /// every mode but MANUAL a position estimate; a refusal changes nothing.
     pub fn set_mode(&mut self, n: u32) -> Result<(), Denial> {
         let mode = FlightMode::from_custom_mode(n).ok_or(Denial::UnknownMode(n))?;
         if mode == FlightMode::Auto && !self.missions.has_mission() {
             return Err(Denial::AutoWithoutMission);
+        }
+        if mode == FlightMode::Rtl && self.services.home().is_none() {
+            return Err(Denial::NoHomeToReturn);
         }
         if mode != FlightMode::Manual && self.nav.last_output().is_none() {
             return Err(Denial::NeedsEstimate(mode));

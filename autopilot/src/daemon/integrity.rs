@@ -6,8 +6,8 @@
 //!   clears the SYS_STATUS sensor-health bit for a second, and is reported by a
 //!   STATUSTEXT at most once per
 //!   [`REPORT_EVERY`](super::navigation::REPORT_EVERY) seconds of vehicle time.
-//! * A position jump the gate takes as the sensor's new truth shifts the estimate; AUTO
-//!   and GUIDED, whose targets were in the old frame, become POSHOLD; every mode's
+//! * A position jump the gate takes as the sensor's new truth shifts the estimate; AUTO,
+//!   GUIDED and RTL, whose targets were in the old frame, become POSHOLD; every mode's
 //!   reference restarts from the shifted estimate, so the vehicle holds where it is.
 //! * Navigation lost (refusals for `NAV_TIMEOUT`), a non-finite or out-of-range thruster
 //!   command, a non-finite estimate, or a control step the controller refused: zero
@@ -65,7 +65,7 @@ impl Autopilot {
             ),
         );
         let mode = match self.mode() {
-            FlightMode::Auto | FlightMode::Guided => FlightMode::PosHold,
+            FlightMode::Auto | FlightMode::Guided | FlightMode::Rtl => FlightMode::PosHold,
             m => m,
         };
         // Every mode's reference restarts from the shifted estimate.

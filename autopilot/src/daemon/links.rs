@@ -21,6 +21,7 @@ use tokio::sync::mpsc;
 use tracing::{info, warn};
 
 use super::io::LinkId;
+use super::link_spec::LinkOptions;
 
 /// Frames queued for one link; beyond this, frames for a slow link are dropped.
 pub const QUEUE: usize = 4096;
@@ -39,6 +40,8 @@ pub enum Inbound {
         tx: mpsc::Sender<Vec<u8>>,
         /// For logs.
         name: String,
+        /// How it speaks (every client of a `tcpin:` link the same).
+        options: LinkOptions,
     },
     /// A link went down.
     Closed {
@@ -197,27 +200,29 @@ pub async fn bind(addr: &Address) -> std::io::Result<Bound> {
 /// local address of a listening link (for `listening on ...`).
 pub async fn serve(
     bound: Bound,
+    options: LinkOptions,
     ids: Ids,
     core: mpsc::Sender<Inbound>,
     ready: mpsc::UnboundedSender<String>,
 ) -> std::io::Result<()> {
+    let open = Open { ids, core, options };
     match bound {
         Bound::Udp(sock, peer) => {
             if peer.is_none() {
                 let _ = ready.send(format!("udpin:{}", sock.local_addr()?));
             }
-            udp(sock, peer, ids.next(), core).await
+            udp(sock, peer, &open).await
         }
         Bound::TcpIn(listener) => {
             let _ = ready.send(format!("tcpin:{}", listener.local_addr()?));
             loop {
                 let (stream, peer) = listener.accept().await?;
                 info!(%peer, "ground station connected over TCP");
-                let (ids, core) = (ids.clone(), core.clone());
+                let open = open.clone();
                 let _ = stream.set_nodelay(true);
                 tokio::spawn(async move {
                     let (r, w) = stream.into_split();
-                    serve_stream(r, w, ids.next(), core, format!("tcp {peer}")).await;
+                    serve_stream(r, w, &open, format!("tcp {peer}")).await;
                 });
             }
         }
@@ -230,7 +235,7 @@ pub async fn serve(
                 |stream| {
                     let _ = stream.set_nodelay(true);
                     let (r, w) = stream.into_split();
-                    serve_stream(r, w, ids.next(), core.clone(), name.clone())
+                    serve_stream(r, w, &open, name.clone())
                 },
             )
             .await;
@@ -250,7 +255,7 @@ pub async fn serve(
                 },
                 |port| {
                     let (r, w) = tokio::io::split(port);
-                    serve_stream(r, w, ids.next(), core.clone(), name.clone())
+                    serve_stream(r, w, &open, name.clone())
                 },
             )
             .await;
@@ -259,20 +264,40 @@ pub async fn serve(
     }
 }
 
-async fn udp(
-    sock: UdpSocket,
-    fixed: Option<SocketAddr>,
-    link: LinkId,
+/// What a link task needs to open a link (or a TCP client) with the core.
+#[derive(Clone)]
+struct Open {
+    ids: Ids,
     core: mpsc::Sender<Inbound>,
-) -> std::io::Result<()> {
-    let (tx, mut rx) = mpsc::channel::<Vec<u8>>(QUEUE);
+    options: LinkOptions,
+}
+
+impl Open {
+    /// Tells the core a link is up: its id and the queue of its frames, or `None`
+    /// when the core has gone.
+    async fn open(&self, name: String) -> Option<(LinkId, mpsc::Receiver<Vec<u8>>)> {
+        let (tx, rx) = mpsc::channel::<Vec<u8>>(QUEUE);
+        let link = self.ids.next();
+        let options = self.options;
+        let opened = Inbound::Opened {
+            link,
+            tx,
+            name,
+            options,
+        };
+        self.core.send(opened).await.ok().map(|()| (link, rx))
+    }
+}
+
+async fn udp(sock: UdpSocket, fixed: Option<SocketAddr>, open: &Open) -> std::io::Result<()> {
     let name = match fixed {
         Some(p) => format!("udpout {p}"),
         None => format!("udpin {}", sock.local_addr()?),
     };
-    if core.send(Inbound::Opened { link, tx, name }).await.is_err() {
+    let Some((link, mut rx)) = open.open(name).await else {
         return Ok(());
-    }
+    };
+    let core = &open.core;
     let mut peer = fixed;
     let mut buf = vec![0u8; 65_536];
     let mut events = Vec::new();
@@ -306,23 +331,15 @@ async fn udp(
 }
 
 /// Serves one byte-stream link (a TCP client, a serial port) until it drops.
-async fn serve_stream<R, W>(r: R, mut w: W, link: LinkId, core: mpsc::Sender<Inbound>, name: String)
+async fn serve_stream<R, W>(r: R, mut w: W, open: &Open, name: String)
 where
     R: tokio::io::AsyncRead + Unpin,
     W: tokio::io::AsyncWrite + Unpin + Send + 'static,
 {
-    let (tx, mut rx) = mpsc::channel::<Vec<u8>>(QUEUE);
-    if core
-        .send(Inbound::Opened {
-            link,
-            tx,
-            name: name.clone(),
-        })
-        .await
-        .is_err()
-    {
+    let Some((link, mut rx)) = open.open(name.clone()).await else {
         return;
-    }
+    };
+    let core = &open.core;
     let writer = tokio::spawn(async move {
         while let Some(frame) = rx.recv().await {
             if w.write_all(&frame).await.is_err() {

@@ -1,12 +1,16 @@
 //! Missions in the daemon: the mission protocol's messages in and out, the stored
 //! mission and its origin, AUTO (the executor's targets fed to the reference),
 //! MISSION_CURRENT and MISSION_ITEM_REACHED. What is stored and flown is
-//! [`Missions`](super::mission_state::Missions)'s; this file routes its events.
+//! [`Missions`](super::mission_state::Missions)'s; this file routes its events. RTL's
+//! return ([`Rtl`](super::rtl::Rtl)) is fed to the reference here the same way; it
+//! leaves the mission alone.
 //!
 //! * A new mission (upload, clear, load) during AUTO, or a new origin during AUTO for a
 //!   mission with global items, becomes POSHOLD where the vehicle is.
 //! * The executor runs only while armed in AUTO, on the vehicle clock; at the end of the
 //!   mission the vehicle holds the last point in POSHOLD.
+//! * The return runs only while armed in RTL; at its end the vehicle holds the surface
+//!   at home, still in RTL.
 //! * The protocol's timers run on the wall clock (a ground station lives in wall time).
 //! * Item numbers in messages and texts are wire sequences (home 0, the items from 1),
 //!   as ArduPilot numbers them; the executor's are stored indices, converted here.
@@ -23,9 +27,10 @@ use model::wrap_angle;
 use super::core::Autopilot;
 use super::denial::Denial;
 use super::io::{Dest, LinkId, Out, Progress, Severity};
-use super::mission_state::Stored;
+use super::mission_state::{Stored, path_limits};
 use super::modes::FlightMode;
 use guidance::shaper::Target;
+use mission::executor::Target as PathTarget;
 
 impl Autopilot {
     /// A mission-protocol message from `link`, sent by (system, component).
@@ -216,26 +221,60 @@ impl Autopilot {
         }
         let est = self.nav.estimate().pos;
         if let Some(target) = self.missions.step(t, &[est[0], est[1], est[2]]) {
-            for i in 0..3 {
-                self.guidance.set_target(
-                    i,
-                    t,
-                    Target {
-                        pos: target.pos[i],
-                        vel: target.vel[i],
-                        acc: target.acc[i],
-                        t0: t,
-                    },
-                );
-            }
-            if let (Some(yaw), Some([current, ..])) = (target.yaw, self.guidance.target(3, t)) {
-                let wanted = current + wrap_angle(yaw - current);
-                if wanted != current {
-                    self.guidance.set_target(3, t, Target::hold(wanted, t));
-                }
-            }
+            self.follow(t, &target);
         }
         self.drain_mission_events();
+    }
+
+    /// Starts RTL's return at vehicle time `t` (s) from the reference position, when
+    /// armed (entering RTL, or arming in RTL) and home is set (`set_mode` refuses RTL
+    /// without one).
+    pub(super) fn start_return(&mut self, t: f64) {
+        let Some(home) = self.services.home() else {
+            return;
+        };
+        if self.failsafes.armed() {
+            let pos = self.reference_position();
+            self.rtl.start(t, pos, home, path_limits(&self.settings));
+        }
+    }
+
+    /// One control period in RTL at vehicle time `t` (s): the return's target into the
+    /// reference, and a STATUSTEXT when it reaches the surface at home.
+    pub(super) fn rtl_step(&mut self, t: f64) {
+        if !self.guidance.has_reference() {
+            return;
+        }
+        let est = self.nav.estimate().pos;
+        if let Some((target, arrived)) = self.rtl.step(t, &[est[0], est[1], est[2]]) {
+            self.follow(t, &target);
+            if arrived {
+                self.say(Severity::Info, "RTL: home reached, on the surface");
+            }
+        }
+    }
+
+    /// A path's target at `t` (s) into the reference: x, y, z with their velocity and
+    /// acceleration, and the heading when the path sets one (turned the shortest way).
+    fn follow(&mut self, t: f64, target: &PathTarget) {
+        for i in 0..3 {
+            self.guidance.set_target(
+                i,
+                t,
+                Target {
+                    pos: target.pos[i],
+                    vel: target.vel[i],
+                    acc: target.acc[i],
+                    t0: t,
+                },
+            );
+        }
+        if let (Some(yaw), Some([current, ..])) = (target.yaw, self.guidance.target(3, t)) {
+            let wanted = current + wrap_angle(yaw - current);
+            if wanted != current {
+                self.guidance.set_target(3, t, Target::hold(wanted, t));
+            }
+        }
     }
 
     fn drain_mission_events(&mut self) {

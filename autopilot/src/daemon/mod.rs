@@ -11,6 +11,7 @@
 //!   * [`targets`]: the reference shaper, the setpoint stream, the sticks;
 //!   * [`failsafe`]: armed, EMERGENCY, the plant-link and GCS-heartbeat failsafes;
 //!   * [`mission_state`]: the mission protocol, the executor, the origin;
+//!   * [`rtl`]: the return of mode RTL, apart from the mission;
 //!   * [`outbox`]: the output queue and the STATUSTEXT budget;
 //!   * [`service_state`]: home, the clocks and the battery (its failsafe is
 //!     [`battery`]'s);
@@ -36,6 +37,7 @@ pub mod gcs;
 pub mod integrity;
 pub mod io;
 pub mod limits;
+pub mod link_spec;
 pub mod links;
 pub mod mission_state;
 pub mod missions;
@@ -45,6 +47,7 @@ pub mod outbox;
 pub mod params;
 pub mod persist;
 pub mod plant;
+pub mod rtl;
 pub mod run;
 pub mod service_state;
 pub mod services;

@@ -1,5 +1,7 @@
 //! Flight modes, numbered as ArduSub numbers them so that pymavlink, MAVProxy and
-//! QGroundControl name them unchanged (pymavlink's `mode_mapping_sub`).
+//! QGroundControl name them unchanged (pymavlink's `mode_mapping_sub`). RTL, which
+//! ArduSub lacks, takes ArduCopter's number 6, unused by ArduSub (whose numbers are
+//! Copter's).
 
 /// A flight mode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -12,6 +14,14 @@ pub enum FlightMode {
     Auto,
     /// Setpoints from SET_POSITION_TARGET_LOCAL_NED.
     Guided,
+    /// Return to launch (entered only with a home set): from the reference, a straight
+    /// leg at the current depth to home's north and east, heading toward home when it
+    /// is farther than 0.5 m, then up to the surface (z = 0) at home, then a hold there
+    /// in RTL, with one STATUSTEXT on arrival. Legs as the mission executor flies them
+    /// (`WP_SPEED`, `REF_*`, `WP_RADIUS`); the stored mission and its current item are
+    /// left as they are. Disarmed it waits, and starts from where the vehicle is at
+    /// arming, as AUTO does. Home is taken when the return starts.
+    Rtl,
     /// Ascend to z = 0 and hold.
     Surface,
     /// x, y, z and psi held.
@@ -25,24 +35,26 @@ pub enum FlightMode {
 pub type Channels = [bool; 4];
 
 impl FlightMode {
-    /// Every mode, in ArduSub order.
-    pub const ALL: [FlightMode; 7] = [
+    /// Every mode, by number.
+    pub const ALL: [FlightMode; 8] = [
         FlightMode::Stabilize,
         FlightMode::AltHold,
         FlightMode::Auto,
         FlightMode::Guided,
+        FlightMode::Rtl,
         FlightMode::Surface,
         FlightMode::PosHold,
         FlightMode::Manual,
     ];
 
-    /// ArduSub's custom_mode number.
+    /// ArduSub's custom_mode number (RTL: ArduCopter's).
     pub fn custom_mode(self) -> u32 {
         match self {
             FlightMode::Stabilize => 0,
             FlightMode::AltHold => 2,
             FlightMode::Auto => 3,
             FlightMode::Guided => 4,
+            FlightMode::Rtl => 6,
             FlightMode::Surface => 9,
             FlightMode::PosHold => 16,
             FlightMode::Manual => 19,
@@ -61,6 +73,7 @@ impl FlightMode {
             FlightMode::AltHold => "ALT_HOLD",
             FlightMode::Auto => "AUTO",
             FlightMode::Guided => "GUIDED",
+            FlightMode::Rtl => "RTL",
             FlightMode::Surface => "SURFACE",
             FlightMode::PosHold => "POSHOLD",
             FlightMode::Manual => "MANUAL",
@@ -73,14 +86,17 @@ impl FlightMode {
             FlightMode::Manual => [false; 4],
             FlightMode::Stabilize => [false, false, false, true],
             FlightMode::AltHold => [false, false, true, true],
-            FlightMode::Auto | FlightMode::Guided | FlightMode::Surface | FlightMode::PosHold => {
-                [true; 4]
-            }
+            FlightMode::Auto
+            | FlightMode::Guided
+            | FlightMode::Rtl
+            | FlightMode::Surface
+            | FlightMode::PosHold => [true; 4],
         }
     }
 
     /// Whether the mode depends on a ground station (sticks or setpoints), so that
-    /// losing the GCS heartbeat triggers the failsafe.
+    /// losing the GCS heartbeat triggers the failsafe (AUTO, RTL, SURFACE and POSHOLD
+    /// fly on their own).
     pub fn needs_gcs(self) -> bool {
         matches!(
             self,
@@ -100,5 +116,8 @@ mod tests {
         }
         assert_eq!(FlightMode::from_custom_mode(2), Some(FlightMode::AltHold));
         assert_eq!(FlightMode::from_custom_mode(1), None, "ACRO is not offered");
+        assert_eq!(FlightMode::from_custom_mode(6), Some(FlightMode::Rtl));
+        let numbers = FlightMode::ALL.map(FlightMode::custom_mode);
+        assert!(numbers.windows(2).all(|w| w[0] < w[1]), "by number");
     }
 }

@@ -9,7 +9,6 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use link::Address;
 use mavlink::dialects::common::{self as mav, MavMessage};
 use tokio::sync::mpsc;
 use tracing::{info, warn};
@@ -17,13 +16,14 @@ use tracing::{info, warn};
 use super::config::DaemonConfig;
 use super::core::Autopilot;
 use super::io::{Dest, LinkId, Out, Severity};
+use super::link_spec::GcsLink;
 use super::links::{self, Ids, Inbound};
 use super::persist;
 use super::plant::{PlantEvent, PlantLink};
 use super::stats::LoopReport;
 use super::tlog::{Tlog, TlogLimits};
 use super::wire::outbound::Frame;
-use super::wire::{inbound, outbound, raw, station};
+use super::wire::{self, Convention, inbound, outbound, raw, station};
 
 /// How the daemon runs (command-line overrides of the configuration).
 #[derive(Debug, Clone)]
@@ -72,13 +72,20 @@ impl Encoder {
     }
 }
 
+/// A ground-station link as the core task sees it: where its frames go and how it
+/// speaks.
+struct GcsPort {
+    tx: mpsc::Sender<Vec<u8>>,
+    convention: Convention,
+}
+
 /// The core task's state: the core, the links, the files, the loop's timing.
 struct Daemon {
     start: Instant,
     ap: Autopilot,
     enc: Encoder,
     plant: PlantLink,
-    gcs: HashMap<LinkId, mpsc::Sender<Vec<u8>>>,
+    gcs: HashMap<LinkId, GcsPort>,
     params_writer: persist::ParamWriter,
     /// Every frame to and from ground stations (None: the log could not be opened).
     tlog: Option<Tlog>,
@@ -105,14 +112,16 @@ pub async fn run(
     let (gcs_tx, mut gcs_rx) = mpsc::channel::<Inbound>(links::QUEUE);
     let ids = Ids::default();
     for g in &opts.gcs {
-        let addr: Address = g.parse().map_err(anyhow::Error::msg)?;
-        let bound = links::bind(&addr)
+        let spec: GcsLink = g
+            .parse()
+            .map_err(|e: String| anyhow::anyhow!("GCS link {g}: {e}"))?;
+        let bound = links::bind(&spec.address)
             .await
             .with_context(|| format!("GCS link {g}"))?;
         let (ids, gcs_tx, ready) = (ids.clone(), gcs_tx.clone(), ready.clone());
         let name = g.clone();
         tokio::spawn(async move {
-            if let Err(e) = links::serve(bound, ids, gcs_tx, ready).await {
+            if let Err(e) = links::serve(bound, spec.options, ids, gcs_tx, ready).await {
                 warn!("GCS link {name}: {e}");
             }
         });
@@ -214,9 +223,15 @@ impl Daemon {
     /// An event of a ground-station link.
     fn on_gcs(&mut self, ev: Inbound) {
         match ev {
-            Inbound::Opened { link, tx, name } => {
-                info!("GCS link {name} up (id {link})");
-                self.gcs.insert(link, tx);
+            Inbound::Opened {
+                link,
+                tx,
+                name,
+                options,
+            } => {
+                info!("GCS link {name} up (id {link}, {options})");
+                let convention = options.convention;
+                self.gcs.insert(link, GcsPort { tx, convention });
             }
             Inbound::Closed { link } => {
                 self.gcs.remove(&link);
@@ -230,7 +245,11 @@ impl Daemon {
                 self.log(&raw);
                 let source = (header.system_id as u8, header.component_id);
                 let (sys, comp) = (self.enc.system_id, self.enc.component_id);
-                if let Some(input) = inbound::decode(&msg, sys, comp) {
+                let conv = self
+                    .gcs
+                    .get(&link)
+                    .map_or_else(Default::default, |p| p.convention);
+                if let Some(input) = wire::decode(conv, &msg, sys, comp) {
                     self.ap
                         .handle_gcs(link, source, input, self.start.elapsed());
                 }
@@ -389,35 +408,43 @@ fn unix_us() -> u64 {
         .map_or(0, |d| d.as_micros() as u64)
 }
 
-/// Frames `out` for `dest` (every GCS link, or one), and once for the telemetry log
-/// whether or not a link is up.
+/// Frames `out` for `dest` (every GCS link, or one) in each link's convention, and
+/// once (ArduSub's) for the telemetry log whether or not a link is up.
 fn route(
     enc: &mut Encoder,
-    links: &HashMap<LinkId, mpsc::Sender<Vec<u8>>>,
-    mut tlog: Option<&mut Tlog>,
+    links: &HashMap<LinkId, GcsPort>,
+    tlog: Option<&mut Tlog>,
     dest: Dest,
     out: &Out,
     dropped: &mut u64,
 ) {
-    for f in outbound::frames(out) {
-        if let Some(t) = tlog.as_deref_mut() {
-            t.record(unix_us(), &enc.encode(TLOG_KEY, &f));
+    let ardusub = wire::frames(Convention::ArduSub, out);
+    if let Some(t) = tlog {
+        for f in &ardusub {
+            t.record(unix_us(), &enc.encode(TLOG_KEY, f));
         }
-        let mut send = |id: LinkId, tx: &mpsc::Sender<Vec<u8>>| {
-            if tx.try_send(enc.encode(Some(id), &f)).is_err() {
+    }
+    let mut px4 = None;
+    let mut send = |id: LinkId, port: &GcsPort| {
+        let frames = match port.convention {
+            Convention::ArduSub => &ardusub,
+            Convention::Px4 => px4.get_or_insert_with(|| wire::frames(Convention::Px4, out)),
+        };
+        for f in frames {
+            if port.tx.try_send(enc.encode(Some(id), f)).is_err() {
                 *dropped += 1;
             }
-        };
-        match dest {
-            Dest::AllGcs => {
-                for (id, tx) in links {
-                    send(*id, tx);
-                }
+        }
+    };
+    match dest {
+        Dest::AllGcs => {
+            for (id, port) in links {
+                send(*id, port);
             }
-            Dest::Link(id) => {
-                if let Some(tx) = links.get(&id) {
-                    send(id, tx);
-                }
+        }
+        Dest::Link(id) => {
+            if let Some(port) = links.get(&id) {
+                send(id, port);
             }
         }
     }

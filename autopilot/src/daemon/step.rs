@@ -2,8 +2,9 @@
 //!
 //! Disarmed (or with the plant link lost) the observer and the fault detector run with
 //! the thrusters off and the reference rests at the estimate. Armed, each control step
-//! checks the GUIDED setpoint stream, runs the mission in AUTO, shapes the reference,
-//! replaces the axes the mode does not hold by the sticks' wrench, and steps the loop.
+//! checks the GUIDED setpoint stream, runs the mission in AUTO or the return in RTL,
+//! shapes the reference, replaces the axes the mode does not hold by the sticks'
+//! wrench, and steps the loop.
 
 use std::time::Duration;
 
@@ -109,8 +110,10 @@ impl Autopilot {
             return self.nav.disarmed();
         }
         self.check_setpoint_stream(t);
-        if self.mode() == FlightMode::Auto {
-            self.mission_step(t);
+        match self.mode() {
+            FlightMode::Auto => self.mission_step(t),
+            FlightMode::Rtl => self.rtl_step(t),
+            _ => {}
         }
         let controlled = self.mode().controlled();
         let est = *self.nav.estimate();

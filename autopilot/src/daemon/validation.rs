@@ -62,7 +62,9 @@ impl AutopilotConfig {
             ),
         );
         for (i, g) in self.links.gcs.iter().enumerate() {
-            check_address(&mut p, &format!("links.gcs[{i}]"), g);
+            if let Err(e) = g.parse::<super::link_spec::GcsLink>() {
+                p.push(format!("links.gcs[{i}]"), e);
+            }
         }
         for e in super::params::table::entries() {
             if let Some(value) = e.file {

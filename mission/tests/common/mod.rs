@@ -4,9 +4,9 @@
 
 use std::time::Duration;
 
-use mission::HomeItem;
 use mission::items::{Item, Limits, MissionResult, Origin};
 use mission::protocol::{In, MissionType, Out, Peer, Protocol};
+use mission::{HomeItem, Numbering};
 
 pub const LIMITS: Limits = Limits {
     max_distance: 1000.0,
@@ -72,6 +72,7 @@ pub fn upload_wire(p: &mut Protocol, peer: Peer, wire: &[Item]) -> Vec<(Peer, Ou
         In::Count {
             count: wire.len() as u16,
             mission_type: MIS,
+            numbering: Numbering::HomeAtZero,
         },
         ms(0),
     );

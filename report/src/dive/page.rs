@@ -31,6 +31,7 @@ fn mode_name(n: u32) -> String {
         2 => "ALT_HOLD",
         3 => "AUTO",
         4 => "GUIDED",
+        6 => "RTL",
         7 => "CIRCLE",
         9 => "SURFACE",
         16 => "POSHOLD",

@@ -371,6 +371,7 @@ fn decode_command(cmd: MavCmd, p: &[f32; 7]) -> Result<Command, BadParam> {
             speed: finite(p, 1, "a speed (m/s; -1 no change)")?,
         },
         MavCmd::MAV_CMD_NAV_LAND => Command::Land,
+        MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH => Command::ReturnToLaunch,
         MavCmd::MAV_CMD_MISSION_START => Command::MissionStart {
             first: whole(p, 0, 0.0, 65535.0, "an item number (whole, 0..65535)")? as u16,
         },

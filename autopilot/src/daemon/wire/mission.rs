@@ -15,11 +15,11 @@
 use mavlink::dialects::common::{
     self as mav, MavCmd, MavFrame, MavMessage, MavMissionResult, MavMissionType, MissionState,
 };
-use mission::Origin;
 use mission::executor::State;
 use mission::files::{decode_xy, encode_xy};
 use mission::items::{Item, MissionResult};
 use mission::protocol::{In, MissionType, Out};
+use mission::{Numbering, Origin};
 use num_traits::FromPrimitive;
 
 use super::super::io::{GcsInput, Progress};
@@ -50,6 +50,7 @@ pub fn inbound(msg: &MavMessage) -> Option<GcsInput> {
         MavMessage::MISSION_COUNT(m) => GcsInput::Mission(In::Count {
             count: m.count,
             mission_type: mission_type(m.mission_type),
+            numbering: Numbering::HomeAtZero,
         }),
         MavMessage::MISSION_ITEM_INT(m) => GcsInput::Mission(In::Item {
             seq: m.seq,
@@ -95,6 +96,7 @@ pub fn inbound(msg: &MavMessage) -> Option<GcsInput> {
         }),
         MavMessage::MISSION_REQUEST_LIST(m) => GcsInput::Mission(In::RequestList {
             mission_type: mission_type(m.mission_type),
+            numbering: Numbering::HomeAtZero,
         }),
         MavMessage::MISSION_ACK(m) => GcsInput::Mission(In::Ack {
             mission_type: mission_type(m.mission_type),

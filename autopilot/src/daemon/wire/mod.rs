@@ -8,20 +8,86 @@
 //! * [`outbound`]: an [`super::io::Actuation`] into HIL_ACTUATOR_CONTROLS, an
 //!   [`super::io::Out`] into its messages;
 //! * [`mission`]: the MISSION_* and GPS origin messages, both ways;
+//! * [`px4`]: what differs on a link configured in PX4's convention ([`Convention`]);
 //! * here: the id of each message a ground station can name (MAV_CMD_REQUEST_MESSAGE,
 //!   MAV_CMD_SET_MESSAGE_INTERVAL), taken from rust-mavlink.
 
 use mavlink::MessageData;
 use mavlink::dialects::common as mav;
 
+use mavlink::dialects::common::MavMessage;
+
 use super::commands::Message;
+use super::io::GcsInput;
 use super::telemetry::Stream;
+use outbound::Frame;
 
 pub mod inbound;
 pub mod mission;
 pub mod outbound;
+pub mod px4;
 pub mod raw;
 pub mod station;
+
+/// The conventions a ground-station link speaks (`ADDRESS,convention=NAME` in
+/// `[links] gcs` and `--gcs`). Both carry the same vehicle; they differ in how modes,
+/// integer parameters and mission items are numbered on the wire.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Convention {
+    /// ArduSub's (the default): HEARTBEAT autopilot ARDUPILOTMEGA, ArduSub's mode
+    /// numbers, parameters C-cast, mission item 0 the home. QGroundControl's ArduSub
+    /// plugin, MAVProxy, pymavlink and MAVSDK's ArduPilot path read it.
+    #[default]
+    ArduSub,
+    /// PX4's, as PX4 speaks it for an underwater vehicle: HEARTBEAT autopilot PX4,
+    /// PX4's main and sub modes, integer parameters bytewise, missions numbered from
+    /// 0 with no home item. For MAVSDK, which can set no mode on an ArduPilot
+    /// submarine (its ArduPilot mode table has no Sub entry); see [`px4`].
+    Px4,
+}
+
+impl Convention {
+    /// Its name in configuration.
+    pub fn name(self) -> &'static str {
+        match self {
+            Convention::ArduSub => "ardusub",
+            Convention::Px4 => "px4",
+        }
+    }
+}
+
+impl std::str::FromStr for Convention {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        [Convention::ArduSub, Convention::Px4]
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or_else(|| format!("unknown convention {s:?}: expected ardusub or px4"))
+    }
+}
+
+/// Decodes a ground-station message from a link speaking `conv`, addressed to system
+/// `sys`, component `comp` (or broadcast); `None` when it is for another system.
+pub fn decode(conv: Convention, msg: &MavMessage, sys: u8, comp: u8) -> Option<GcsInput> {
+    match conv {
+        Convention::ArduSub => inbound::decode(msg, sys, comp),
+        Convention::Px4 => px4::decode(msg, sys, comp),
+    }
+}
+
+/// The messages of an output for a link speaking `conv`, ready to frame.
+pub fn frames(conv: Convention, out: &super::io::Out) -> Vec<Frame> {
+    let mut frames = outbound::frames(out);
+    if conv == Convention::Px4 {
+        for f in &mut frames {
+            if let Frame::Message(m) = f {
+                px4::adapt(m);
+            }
+        }
+    }
+    frames
+}
 
 /// The messages sent on request only.
 const ON_REQUEST: [Message; 3] = [Message::Version, Message::Origin, Message::ProtocolVersion];

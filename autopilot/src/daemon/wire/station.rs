@@ -62,12 +62,15 @@ pub(super) fn percent(r: Option<f64>) -> i8 {
     r.map_or(-1, |r| r.round().clamp(0.0, 100.0) as i8)
 }
 
-/// The MAV_STANDARD_MODE of a mode: AUTO is the standard MISSION mode; the others have
-/// no standard counterpart for a submarine (the spec's position and altitude modes
-/// are defined for multicopters), so they are offered as custom modes by name.
+/// The MAV_STANDARD_MODE of a mode: AUTO is the standard MISSION mode, RTL the
+/// standard SAFE_RECOVERY mode (5, "RTL", named RETURN_HOME in earlier MAVLink); the
+/// others have no standard counterpart for a submarine (the spec's position and
+/// altitude modes are defined for multicopters), so they are offered as custom modes by
+/// name.
 pub fn standard_mode(mode: FlightMode) -> mav::MavStandardMode {
     match mode {
         FlightMode::Auto => mav::MavStandardMode::MAV_STANDARD_MODE_MISSION,
+        FlightMode::Rtl => mav::MavStandardMode::MAV_STANDARD_MODE_SAFE_RECOVERY,
         _ => mav::MavStandardMode::MAV_STANDARD_MODE_NON_STANDARD,
     }
 }
