@@ -305,7 +305,6 @@ fn parameters_are_range_checked_and_auto_needs_a_mission() {
         value: 4.0,
     });
     assert!(matches!(r.outs.last(), Some(Out::ParamValue { value, .. }) if *value == 4.0));
-    assert!(r.ap.poll_persist().is_some_and(|m| m["FADSC_K1_X"] == 4.0));
     r.run(1.5);
     r.arm();
     r.outs.clear();

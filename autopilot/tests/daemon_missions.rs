@@ -177,9 +177,10 @@ fn the_survey_is_uploaded_downloaded_and_flown_in_order() {
         items[..],
         "download returns the upload field by field"
     );
-    let stored =
-        r.ap.poll_persist_mission()
-            .expect("a new mission is persisted");
+    let stored = r
+        .written_missions
+        .last()
+        .expect("a new mission is persisted before its ACK");
     assert_eq!(stored.mission.items, items);
     r.run(1.5);
     assert_eq!(r.arm(), AckResult::Accepted);
@@ -405,8 +406,9 @@ fn the_features_mission_jumps_loiters_and_returns_to_surface() {
 fn a_persisted_mission_is_restored_with_its_id() {
     let mut r = Rig::new("dive.toml");
     assert_eq!(upload(&mut r, &survey()), MissionResult::Accepted);
-    let stored = r.ap.poll_persist_mission().unwrap();
-    assert!(r.ap.poll_persist_mission().is_none(), "once per change");
+    assert_eq!(r.written_missions.len(), 1, "once per change");
+    let stored = r.written_missions[0].clone();
+    assert!(r.ap.poll_persist_mission().is_none());
     let json = serde_json::to_string(&stored).unwrap();
     let mut fresh = Rig::new("dive.toml");
     fresh
@@ -415,4 +417,30 @@ fn a_persisted_mission_is_restored_with_its_id() {
         .unwrap();
     assert_eq!(fresh.ap.mission(), &stored.mission);
     assert_eq!(download(&mut fresh), survey());
+}
+
+#[test]
+fn an_upload_that_cannot_be_written_is_not_accepted_and_the_stored_mission_stays() {
+    let mut r = Rig::new("dive.toml");
+    let items = survey();
+    assert_eq!(upload(&mut r, &items[..2]), MissionResult::Accepted);
+    r.write_fails = Some("Read-only file system".into());
+    r.outs.clear();
+    assert_eq!(
+        upload(&mut r, &items),
+        MissionResult::Error,
+        "never ACCEPTED"
+    );
+    assert!(
+        r.texts()
+            .iter()
+            .any(|t| t.contains("Mission not saved (Read-only file system)")),
+        "{:?}",
+        r.texts()
+    );
+    assert_eq!(r.ap.mission().items, items[..2], "the stored one kept");
+    assert_eq!(download_wire(&mut r).len(), 3, "home and the two kept");
+    r.write_fails = None;
+    assert_eq!(upload(&mut r, &items), MissionResult::Accepted);
+    assert_eq!(r.ap.mission().items, items);
 }

@@ -5,6 +5,7 @@ convention) and test_mavsdk_px4.py (a link in PX4's convention)."""
 
 import json
 import math
+import queue
 import socket
 import threading
 import time
@@ -180,3 +181,18 @@ def direct_command(sdk, command, *params):
     msg = MavlinkMessage("COMMAND_LONG", 0, 0, 1, 1, json.dumps(
         dict(target_system=1, target_component=1, command=command, confirmation=0, **p)))
     return json.loads(sdk.direct.send_command(msg).fields_json)
+
+
+def progress_until(progress, last, timeout):
+    """(current, total) from a mission-progress queue until `last` arrives; fails with
+    what was seen at the deadline."""
+    seen = []
+    deadline = time.monotonic() + timeout
+    while not seen or seen[-1] != last:
+        left = deadline - time.monotonic()
+        assert left > 0, f"mission progress {seen}"
+        try:
+            seen.append(progress.get(timeout=left))
+        except queue.Empty:
+            pass
+    return seen

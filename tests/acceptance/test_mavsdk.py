@@ -39,8 +39,8 @@ from mavsdk.plugins.mission import MissionItem as PlanItem
 from mavsdk.plugins.mission_raw import MissionRawError, MissionRawResult
 from mavsdk.plugins.param import ParamError, ParamResult
 from mavsdk.plugins.telemetry import FlightMode, LandedState
-from mavsdk_client import (EARTH_RADIUS, ML, arm, direct_command, fields, item, mode_is, north_east, start,
-                           until)
+from mavsdk_client import (EARTH_RADIUS, ML, arm, direct_command, fields, item, mode_is, north_east,
+                           progress_until, start, until)
 from missions import ORIGIN, upload
 
 NO_SUB_MODES = "Cannot translate flight mode to ArduPilot mode, for MAV_TYPE: 12"
@@ -243,15 +243,7 @@ def test_mission_raw_upload_download_fly_and_surface(mavsdk_stack):
     ack = direct_command(sdk, ML.MAV_CMD_MISSION_START, 1)
     assert ack["command"] == ML.MAV_CMD_MISSION_START and ack["result"] == ML.MAV_RESULT_ACCEPTED, ack
     until(mode_is(sdk, FlightMode.MISSION), "AUTO as MISSION")
-    seen = []
-    deadline = time.monotonic() + 30
-    while not seen or seen[-1] != (3, 3):
-        left = deadline - time.monotonic()
-        assert left > 0, f"mission progress {seen}"
-        try:
-            seen.append(progress.get(timeout=left))
-        except queue.Empty:
-            pass
+    seen = progress_until(progress, (3, 3), timeout=30)
     # current: 1 while the first waypoint is flown (MISSION_CURRENT), 2 once it is
     # reached, 3 (= total) once the last is (MISSION_ITEM_REACHED seq + 1).
     currents = [c for c, _ in seen]

@@ -11,7 +11,6 @@ ArduSub's numbers for the same modes, parameters and mission."""
 import math
 import queue
 import struct
-import time
 
 import pytest
 from conftest import MODES
@@ -20,7 +19,7 @@ from mavsdk.plugins.action import ActionError, ActionResult
 from mavsdk.plugins.mission import Mission, MissionPlan, MissionResult
 from mavsdk.plugins.mission import MissionItem as PlanItem
 from mavsdk.plugins.telemetry import FlightMode
-from mavsdk_client import ML, arm, direct_command, fields, item, mode_is, north_east, start, until
+from mavsdk_client import ML, arm, direct_command, fields, item, mode_is, north_east, progress_until, start, until
 from missions import download
 
 PX4_LINK = "tcpin:127.0.0.1:0,convention=px4"
@@ -125,15 +124,7 @@ def test_px4_mission_start_progress_pause_and_return(px4_stack):
     mission.start_mission()
     until(mode_is(sdk, FlightMode.MISSION), "resumed")
 
-    seen = []
-    deadline = time.monotonic() + 40
-    while not seen or seen[-1] != (2, 2):
-        left = deadline - time.monotonic()
-        assert left > 0, f"mission progress {seen}"
-        try:
-            seen.append(progress.get(timeout=left))
-        except queue.Empty:
-            pass
+    seen = progress_until(progress, (2, 2), timeout=40)
     # current: 0 on the first waypoint, 1 once it is reached, 2 (= total) at the end.
     currents = [c for c, _ in seen]
     assert currents == sorted(currents) and currents[-2:] == [1, 2] and {t for _, t in seen} == {2}, seen

@@ -86,7 +86,7 @@ def sim(tmp_path, monkeypatch):
     elsewhere.mkdir()
     ap = Process([binary("autopilot"), "sim"], "autopilot sim", cwd=elsewhere)
     try:
-        ap.wait_line(rf"listening on tcpin:0\.0\.0\.0:{GCS_TCP}")
+        ap.wait_line(rf"listening on tcpin:127\.0\.0\.1:{GCS_TCP}")
         ap.wait_line(rf"listening on tcpin:127\.0\.0\.1:{PX4_TCP}")
         yield ap
     finally:

@@ -31,7 +31,7 @@ struct Cli {
     #[arg(long, global = true)]
     plant: Option<String>,
     /// Ground-station link (repeatable; overrides the configuration), e.g.
-    /// udpout:127.0.0.1:14550, tcpin:0.0.0.0:5760, udpin:0.0.0.0:14551; options after
+    /// udpout:127.0.0.1:14550, tcpin:127.0.0.1:5760, udpin:0.0.0.0:14551; options after
     /// commas: tcpin:127.0.0.1:5761,convention=px4 (PX4's mode, parameter and mission
     /// numbering, for MAVSDK).
     #[arg(long = "gcs", global = true)]

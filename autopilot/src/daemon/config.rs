@@ -271,7 +271,7 @@ fn default_plant() -> String {
 fn default_gcs() -> Vec<String> {
     vec![
         "udpout:127.0.0.1:14550".into(),
-        "tcpin:0.0.0.0:5760".into(),
+        "tcpin:127.0.0.1:5760".into(),
         "tcpin:127.0.0.1:5761,convention=px4".into(),
     ]
 }

@@ -24,7 +24,6 @@
 //! the estimate-convergence check use it, so a dive's result does not depend on machine
 //! speed.
 
-use std::collections::BTreeMap;
 use std::time::Duration;
 
 use guidance::Reference;
@@ -42,6 +41,7 @@ use super::mission_state::{Missions, path_limits};
 use super::modes::FlightMode;
 use super::navigation::Navigation;
 use super::outbox::Outbox;
+use super::param_store::ParamStore;
 use super::params::{Params, Settings};
 use super::rtl::Rtl;
 use super::service_state::Services;
@@ -55,8 +55,8 @@ pub struct Autopilot {
     pub(super) system_id: u8,
     pub(super) params: Params,
     pub(super) settings: Settings,
-    /// The parameter values changed since the last [`Autopilot::poll_persist`].
-    pub(super) persist: bool,
+    /// Durable parameters: confirmations held until their values are on disk.
+    pub(super) param_store: ParamStore,
     pub(super) vehicle: Vehicle,
     /// Changed only by `enter_mode`.
     mode: FlightMode,
@@ -104,7 +104,7 @@ impl Autopilot {
             &cfg.frame,
             Some((cfg.fdi, detection)),
         );
-        Autopilot {
+        let mut ap = Autopilot {
             system_id: cfg.file.mavlink.system_id,
             nav: Navigation::new(
                 control,
@@ -118,7 +118,7 @@ impl Autopilot {
             rtl: Rtl::default(),
             params,
             settings,
-            persist: false,
+            param_store: ParamStore::default(),
             vehicle: cfg.vehicle,
             mode: FlightMode::Manual,
             intended: FlightMode::Manual,
@@ -128,7 +128,10 @@ impl Autopilot {
             services: Services::new(cfg.file.battery),
             last_command: None,
             now,
-        }
+        };
+        let defaults = ap.param_values();
+        ap.param_store.start(defaults);
+        ap
     }
 
     /// The I/O layer's timing of one control step: `latency` from the measurement in
@@ -202,33 +205,6 @@ impl Autopilot {
     /// The next output for ground stations.
     pub fn poll_transmit(&mut self) -> Option<(Dest, Out)> {
         self.outbox.poll()
-    }
-
-    /// Parameter values to persist, when they changed since the last call.
-    pub fn poll_persist(&mut self) -> Option<BTreeMap<String, f64>> {
-        if !std::mem::take(&mut self.persist) {
-            return None;
-        }
-        Some(
-            (0..self.params.len())
-                .map(|i| {
-                    let d = self.params.def(i).expect("index in range");
-                    (d.id.clone(), self.params.get(&self.settings, i))
-                })
-                .collect(),
-        )
-    }
-
-    /// Applies persisted parameter values at start; returns the ids refused.
-    pub fn load_params(&mut self, values: &BTreeMap<String, f64>) -> Vec<String> {
-        let mut refused = Vec::new();
-        for (id, v) in values {
-            if self.params.set(&mut self.settings, id, *v, false).is_err() {
-                refused.push(id.clone());
-            }
-        }
-        self.apply_settings();
-        refused
     }
 
     /// Re-derives everything that depends on the settings: the law's gains, the gate,

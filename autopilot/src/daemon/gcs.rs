@@ -11,7 +11,6 @@ use super::core::Autopilot;
 use super::denial::Denial;
 use super::io::{Dest, FtpError, GcsInput, Global, LinkId, Out, Severity};
 use super::modes::FlightMode;
-use super::params::ParamErrorCode;
 use super::telemetry::{OnDemand, Stream};
 use guidance::shaper::Target;
 
@@ -46,79 +45,11 @@ impl Autopilot {
             }
             GcsInput::Setpoint(sp) => self.handle_setpoint(&sp),
             GcsInput::Sticks(s) => self.guidance.sticks(s, now),
-            GcsInput::ParamRequestList => {
-                if let Err(since) = self.telemetry.on_demand(OnDemand::ParamList, now) {
-                    self.say(
-                        Severity::Warning,
-                        format!(
-                            "PARAM_REQUEST_LIST ignored: the list went out {} ms ago (at most once a second)",
-                            since.as_millis()
-                        ),
-                    );
-                    return;
-                }
-                for i in 0..self.params.len() {
-                    let out = self.param_value(i);
-                    self.send(Dest::Link(link), out);
-                }
-            }
+            GcsInput::ParamRequestList => self.param_request_list(link, now),
             GcsInput::ParamRequestRead { id, index } => {
-                let i = match id {
-                    Some(ref id) => self.params.index_of(id),
-                    None => usize::try_from(index)
-                        .ok()
-                        .filter(|i| *i < self.params.len()),
-                };
-                match i {
-                    Some(i) => {
-                        let out = self.param_value(i);
-                        self.send(Dest::Link(link), out);
-                    }
-                    None => self.send(
-                        Dest::Link(link),
-                        Out::ParamError {
-                            id: id.unwrap_or_default(),
-                            index,
-                            error: ParamErrorCode::DoesNotExist,
-                            target: source,
-                        },
-                    ),
-                }
+                self.param_request_read(link, source, id, index)
             }
-            GcsInput::ParamSet { id, value } => {
-                match self.params.set(
-                    &mut self.settings,
-                    &id,
-                    f64::from(value),
-                    self.failsafes.armed(),
-                ) {
-                    Ok(i) => {
-                        self.apply_settings();
-                        self.persist = true;
-                        let out = self.param_value(i);
-                        self.send(Dest::AllGcs, out);
-                    }
-                    Err(e) => {
-                        // PARAM_ERROR for the clients that read it (MAVSDK), then the
-                        // unchanged value for those that compare it (QGroundControl,
-                        // pymavlink), then the reason for people.
-                        self.send(
-                            Dest::Link(link),
-                            Out::ParamError {
-                                id: id.clone(),
-                                index: -1,
-                                error: e.code(),
-                                target: source,
-                            },
-                        );
-                        if let Some(i) = self.params.index_of(&id) {
-                            let out = self.param_value(i);
-                            self.send(Dest::Link(link), out);
-                        }
-                        self.say(Severity::Warning, format!("PARAM_SET refused: {e}"));
-                    }
-                }
-            }
+            GcsInput::ParamSet { id, value } => self.param_set(link, source, id, value),
             GcsInput::Mission(msg) => self.handle_mission(link, source, msg, now),
             GcsInput::MissionSetCurrent { seq } => {
                 if let Err(e) = self.set_mission_current(seq, false) {
@@ -163,17 +94,6 @@ impl Autopilot {
                 self.say(Severity::Warning, format!("{message} refused: {reason}"));
             }
             GcsInput::Other(name) => tracing::trace!("{name} ignored"),
-        }
-    }
-
-    fn param_value(&self, i: usize) -> Out {
-        let d = self.params.def(i).expect("index in range");
-        Out::ParamValue {
-            id: d.id.clone(),
-            value: self.params.get(&self.settings, i),
-            kind: d.kind,
-            index: i as u16,
-            count: self.params.len() as u16,
         }
     }
 

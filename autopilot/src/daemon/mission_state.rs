@@ -20,7 +20,7 @@ use std::time::Duration;
 
 use mission::executor::{Event as ExecEvent, Executor, PathLimits, Target};
 use mission::home::{stored_seq, wire_seq};
-use mission::items::{Item, Limits};
+use mission::items::{Item, Limits, MissionResult};
 use mission::protocol::{Event, In, Out, Peer, Protocol};
 use mission::{HomeItem, Mission, Origin};
 
@@ -72,6 +72,14 @@ pub struct Missions {
     home: Option<HomeItem>,
     /// The mission or the origin changed since the last [`Missions::take_persist`].
     dirty: bool,
+    /// A write taken by [`Missions::take_persist`] is not reported yet.
+    writing: bool,
+    /// What the disk holds (as last written or restored): a failed write goes back to it.
+    durable: Stored,
+    /// ACCEPTED MISSION_ACKs held until the change they confirm is on disk.
+    held: Vec<(Peer, Out)>,
+    /// Held answers released by the write's outcome, sent before anything new.
+    released: std::collections::VecDeque<(Peer, Out)>,
 }
 
 impl Missions {
@@ -83,6 +91,13 @@ impl Missions {
             origin,
             home: None,
             dirty: false,
+            writing: false,
+            durable: Stored {
+                mission: Mission::default(),
+                origin,
+            },
+            held: Vec::new(),
+            released: Default::default(),
         }
     }
 
@@ -141,9 +156,60 @@ impl Missions {
         self.protocol.poll_event()
     }
 
-    /// The protocol's next message to a ground station.
+    /// The protocol's next message to a ground station. An ACCEPTED MISSION_ACK (an
+    /// upload or a clear) waits until its change is on disk ([`Missions::persisted`]).
     pub(super) fn poll_transmit(&mut self) -> Option<(Peer, Out)> {
-        self.protocol.poll_transmit()
+        if let Some(m) = self.released.pop_front() {
+            return Some(m);
+        }
+        loop {
+            let (peer, out) = self.protocol.poll_transmit()?;
+            let accepted = matches!(
+                out,
+                Out::Ack {
+                    result: MissionResult::Accepted,
+                    ..
+                }
+            );
+            if accepted && (self.dirty || self.writing) {
+                self.held.push((peer, out));
+                continue;
+            }
+            return Some((peer, out));
+        }
+    }
+
+    /// The outcome of the write [`Missions::take_persist`] gave: the held ACKs go out;
+    /// or (an error) the mission and origin go back to what the disk holds and the held
+    /// ACKs become MAV_MISSION_ERROR. Returns whether it went back.
+    pub(super) fn persisted(&mut self, result: Result<(), ()>, settings: &Settings) -> bool {
+        self.writing = false;
+        let held = std::mem::take(&mut self.held);
+        let failed = result.is_err();
+        if failed {
+            let durable = self.durable.clone();
+            self.origin = durable.origin;
+            // What was on disk passed these checks when it was stored.
+            if self.restore(durable, settings).is_err() {
+                self.protocol =
+                    Protocol::new(Mission::default(), upload_limits(settings, self.origin));
+                self.protocol.set_home(self.home);
+                self.exec = None;
+            }
+            self.dirty = false;
+        } else {
+            self.durable = Stored {
+                mission: self.protocol.mission().clone(),
+                origin: self.origin,
+            };
+        }
+        for (peer, mut out) in held {
+            if failed && let Out::Ack { result, .. } = &mut out {
+                *result = MissionResult::Error;
+            }
+            self.released.push_back((peer, out));
+        }
+        failed
     }
 
     /// The protocol stored a new mission (or none): the executor restarts from it.
@@ -192,6 +258,10 @@ impl Missions {
             }
         })?;
         self.origin = limits.origin;
+        self.durable = Stored {
+            mission: stored.mission.clone(),
+            origin: self.origin,
+        };
         self.protocol = Protocol::new(stored.mission, limits);
         self.protocol.set_home(self.home);
         let m = self.protocol.mission();
@@ -200,12 +270,15 @@ impl Missions {
         Ok(())
     }
 
-    /// The stored mission and origin, when they changed since the last call.
+    /// The stored mission and origin, when they changed since the last call; the
+    /// caller writes them and reports with [`Missions::persisted`].
     pub(super) fn take_persist(&mut self) -> Option<Stored> {
-        std::mem::take(&mut self.dirty).then(|| Stored {
+        let stored = std::mem::take(&mut self.dirty).then(|| Stored {
             mission: self.protocol.mission().clone(),
             origin: self.origin,
-        })
+        })?;
+        self.writing = true;
+        Some(stored)
     }
 
     /// A new origin: `None` when it is the current one; otherwise whether the executor

@@ -111,11 +111,32 @@ impl Autopilot {
         self.missions.restore(stored, &self.settings)
     }
 
-    /// The stored mission and origin, when they changed since the last call (to be
-    /// written before the next output goes out, so an accepted upload is on disk before
-    /// its MISSION_ACK).
+    /// The stored mission and origin, when they changed since the last call: the I/O
+    /// layer writes them and reports with [`Autopilot::handle_mission_persisted`]; the
+    /// upload's (or clear's) MISSION_ACK waits for that.
     pub fn poll_persist_mission(&mut self) -> Option<Stored> {
         self.missions.take_persist()
+    }
+
+    /// The outcome of writing what [`Autopilot::poll_persist_mission`] gave: the held
+    /// MISSION_ACK goes out ACCEPTED, or (an error) MAV_MISSION_ERROR with the mission
+    /// and origin back to what the disk holds and a STATUSTEXT with the reason.
+    pub fn handle_mission_persisted(&mut self, result: Result<(), String>) {
+        let why = result.as_ref().err().cloned();
+        if self
+            .missions
+            .persisted(result.map(|_| ()).map_err(|_| ()), &self.settings)
+        {
+            self.say(
+                Severity::Error,
+                format!(
+                    "Mission not saved ({}): the stored one kept",
+                    why.unwrap_or_default()
+                ),
+            );
+            self.send_mission_current();
+        }
+        self.flush_missions();
     }
 
     /// The stored mission.

@@ -7,8 +7,10 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::de::DeserializeOwned;
+use tokio::sync::mpsc::UnboundedSender;
 
 use super::mission_state::Stored;
+use super::param_store::ParamSnapshot;
 
 /// The default state directory: `$XDG_DATA_HOME/auv-autopilot`, else
 /// `$HOME/.local/share/auv-autopilot`, else `./state`.
@@ -20,6 +22,37 @@ pub fn default_state_dir() -> PathBuf {
         return PathBuf::from(h).join(".local/share/auv-autopilot");
     }
     PathBuf::from("state")
+}
+
+/// Readies the state directory at start: creates it, removes the temporary files a
+/// killed write left (`NAME.tmpPID`, never renamed, so never the state), and proves it
+/// can be written (a probe file written as the state is, then removed). Returns the
+/// temporary files removed. An error here stops the daemon: a directory that cannot
+/// be written would confirm values it cannot keep.
+pub fn prepare_state_dir(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir)?;
+    let mut swept = Vec::new();
+    for entry in std::fs::read_dir(dir)? {
+        let path = entry?.path();
+        if is_temporary(&path) {
+            std::fs::remove_file(&path)?;
+            swept.push(path);
+        }
+    }
+    let probe = dir.join(".write-probe");
+    write_atomic(&probe, b"probe\n")?;
+    std::fs::remove_file(&probe)?;
+    Ok(swept)
+}
+
+/// Whether `path` is a temporary file of [`write_atomic`]: `NAME.tmp` and digits.
+fn is_temporary(path: &Path) -> bool {
+    let Some(name) = path.file_name().and_then(|n| n.to_str()) else {
+        return false;
+    };
+    name.rsplit_once(".tmp").is_some_and(|(stem, pid)| {
+        !stem.is_empty() && !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit())
+    })
 }
 
 /// File of the persisted parameters.
@@ -89,26 +122,26 @@ fn load_json<T: DeserializeOwned>(path: &Path) -> Result<Option<T>, String> {
     })
 }
 
-/// Writes parameter sets in a thread of its own, in order, coalescing a burst into its
-/// last set (a ground station writing many parameters does not stall the control loop
-/// on each write). Dropping it finishes the pending write.
+/// Writes parameter snapshots in a thread of its own, in order, and reports each
+/// outcome (its generation, and the error if any) on `done`: the control loop never
+/// waits on the disk, and the core confirms a set only once its write is reported.
+/// Dropping it finishes the pending write.
 pub struct ParamWriter {
-    tx: Option<std::sync::mpsc::Sender<BTreeMap<String, f64>>>,
+    tx: Option<std::sync::mpsc::Sender<ParamSnapshot>>,
     thread: Option<std::thread::JoinHandle<()>>,
 }
 
 impl ParamWriter {
-    /// A writer into `dir`.
-    pub fn new(dir: PathBuf) -> Self {
-        let (tx, rx) = std::sync::mpsc::channel::<BTreeMap<String, f64>>();
+    /// A writer into `dir`, reporting on `done`.
+    pub fn new(dir: PathBuf, done: UnboundedSender<(u64, Result<(), String>)>) -> Self {
+        let (tx, rx) = std::sync::mpsc::channel::<ParamSnapshot>();
         let thread = std::thread::spawn(move || {
-            while let Ok(mut values) = rx.recv() {
-                while let Ok(newer) = rx.try_recv() {
-                    values = newer;
-                }
-                if let Err(e) = save_params(&dir, &values) {
+            while let Ok(snapshot) = rx.recv() {
+                let result = save_params(&dir, &snapshot.values).map_err(|e| e.to_string());
+                if let Err(e) = &result {
                     tracing::warn!("parameters not saved in {}: {e}", dir.display());
                 }
+                let _ = done.send((snapshot.generation, result));
             }
         });
         ParamWriter {
@@ -117,10 +150,10 @@ impl ParamWriter {
         }
     }
 
-    /// Queues a set of values.
-    pub fn save(&self, values: BTreeMap<String, f64>) {
+    /// Queues a snapshot.
+    pub fn save(&self, snapshot: ParamSnapshot) {
         if let Some(tx) = &self.tx {
-            let _ = tx.send(values);
+            let _ = tx.send(snapshot);
         }
     }
 }
@@ -137,6 +170,38 @@ impl Drop for ParamWriter {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn start_sweeps_temporary_files_and_proves_the_directory_writable() {
+        let dir = std::env::temp_dir().join(format!("persist-sweep-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        for f in [
+            "params.json.tmp123",
+            "mission.json.tmp9",
+            "params.json",
+            "x.tmpfile",
+            ".tmp1",
+        ] {
+            std::fs::write(dir.join(f), "x").unwrap();
+        }
+        let mut swept = prepare_state_dir(&dir).unwrap();
+        swept.sort();
+        assert_eq!(
+            swept,
+            [
+                dir.join("mission.json.tmp9"),
+                dir.join("params.json.tmp123")
+            ]
+        );
+        let mut left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        left.sort();
+        assert_eq!(left, [".tmp1", "params.json", "x.tmpfile"]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn round_trip_and_corruption() {

@@ -15,7 +15,7 @@ use tracing::{info, warn};
 
 use super::config::DaemonConfig;
 use super::core::Autopilot;
-use super::io::{Dest, LinkId, Out, Severity};
+use super::io::{Dest, LinkId, Out};
 use super::link_spec::GcsLink;
 use super::links::{self, Ids, Inbound};
 use super::persist;
@@ -104,6 +104,15 @@ pub async fn run(
     shutdown: impl Future<Output = ()>,
     ready: mpsc::UnboundedSender<String>,
 ) -> anyhow::Result<LoopReport> {
+    let swept = persist::prepare_state_dir(&opts.state_dir).with_context(|| {
+        format!(
+            "state directory {} cannot be written (--state-dir chooses another)",
+            opts.state_dir.display()
+        )
+    })?;
+    for f in swept {
+        info!("removed {}, left by an interrupted write", f.display());
+    }
     let mut ap = Autopilot::new(&cfg, Duration::ZERO);
     ap.set_unix_epoch(unix_us());
     restore_params(&mut ap, &opts);
@@ -126,6 +135,8 @@ pub async fn run(
             }
         });
     }
+    // The parameter writer's outcomes: a PARAM_SET is confirmed once on disk.
+    let (written_tx, mut written_rx) = mpsc::unbounded_channel();
     let mut d = Daemon {
         start: Instant::now(),
         ap,
@@ -136,7 +147,7 @@ pub async fn run(
         },
         plant,
         gcs: HashMap::new(),
-        params_writer: persist::ParamWriter::new(opts.state_dir.clone()),
+        params_writer: persist::ParamWriter::new(opts.state_dir.clone(), written_tx),
         tlog: match Tlog::open(&opts.state_dir, TlogLimits::default()) {
             Ok(t) => {
                 info!("telemetry log {}", t.path().display());
@@ -166,6 +177,9 @@ pub async fn run(
                 None => break,
             },
             _ = plant_heartbeat.tick() => d.on_heartbeat_tick().await,
+            Some((generation, result)) = written_rx.recv() => {
+                d.ap.handle_persisted(generation, result);
+            }
             _ = tokio::time::sleep_until(wake) => {}
         }
         d.after_event();
@@ -300,12 +314,9 @@ impl Daemon {
         // A new mission is on disk before its MISSION_ACK goes out (missions change
         // rarely; the write takes milliseconds).
         if let Some(stored) = self.ap.poll_persist_mission() {
-            if let Err(e) = persist::save_mission(&self.state_dir, &stored) {
-                self.ap.say(
-                    Severity::Error,
-                    format!("Mission not saved ({e}): kept in memory only"),
-                );
-            }
+            let result = persist::save_mission(&self.state_dir, &stored);
+            self.ap
+                .handle_mission_persisted(result.map_err(|e| e.to_string()));
         }
         while let Some((dest, out)) = self.ap.poll_transmit() {
             let tlog = self.tlog.as_mut();

@@ -28,6 +28,11 @@ pub struct Rig {
     pub wall: Duration,
     pub gcs_alive: bool,
     pub outs: Vec<Out>,
+    /// The parameter writer's outcome, as the I/O layer reports it after each input:
+    /// `None` writes succeed, `Some(reason)` they fail.
+    pub write_fails: Option<String>,
+    /// The missions written (the I/O layer's part, emulated by `drain`).
+    pub written_missions: Vec<autopilot::daemon::mission_state::Stored>,
 }
 
 pub const GCS: (u8, u8) = (255, 190);
@@ -50,6 +55,8 @@ impl Rig {
             wall: Duration::ZERO,
             gcs_alive: true,
             outs: Vec::new(),
+            write_fails: None,
+            written_missions: Vec::new(),
         }
     }
 
@@ -73,6 +80,15 @@ impl Rig {
     }
 
     pub fn drain(&mut self) {
+        while let Some(snapshot) = self.ap.poll_persist() {
+            let result = self.write_fails.clone().map_or(Ok(()), Err);
+            self.ap.handle_persisted(snapshot.generation, result);
+        }
+        while let Some(stored) = self.ap.poll_persist_mission() {
+            let result = self.write_fails.clone().map_or(Ok(()), Err);
+            self.written_missions.push(stored);
+            self.ap.handle_mission_persisted(result);
+        }
         while let Some((_, o)) = self.ap.poll_transmit() {
             self.outs.push(o);
         }

@@ -93,6 +93,8 @@ pub enum ParamErrorCode {
     ValueOutOfRange,
     /// Not settable now (e.g. while armed).
     PermissionDenied,
+    /// Could not be stored (the state directory's write failed): not changed.
+    ReadOnly,
 }
 
 /// Why a PARAM_SET was refused.

@@ -425,6 +425,7 @@ pub fn encode(out: &Out) -> Vec<MavMessage> {
                 ParamErrorCode::PermissionDenied => {
                     MavParamError::MAV_PARAM_ERROR_PERMISSION_DENIED
                 }
+                ParamErrorCode::ReadOnly => MavParamError::MAV_PARAM_ERROR_READ_ONLY,
             },
         })),
         Out::Battery(b) => one(battery_status(b)),
