@@ -374,6 +374,11 @@ fn missions_obey_depth_max() {
         z,
     };
     assert!(r.ap.load_mission(vec![item(20.0)], None).is_ok());
+    // A limit the stored mission would break is refused (it would be dropped at the
+    // next start); with a shallower mission it is taken, and binds the next upload.
+    assert_eq!(set_param(&mut r, "DEPTH_MAX", 10.0), 100.0);
+    assert!(said(&r, "item 1 of the stored mission"), "{:?}", r.texts());
+    assert!(r.ap.load_mission(vec![item(9.0)], None).is_ok());
     assert_eq!(set_param(&mut r, "DEPTH_MAX", 10.0), 10.0);
     assert!(r.ap.load_mission(vec![item(20.0)], None).is_err());
     assert!(r.ap.load_mission(vec![item(9.0)], None).is_ok());

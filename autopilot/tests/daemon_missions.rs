@@ -444,3 +444,49 @@ fn an_upload_that_cannot_be_written_is_not_accepted_and_the_stored_mission_stays
     assert_eq!(upload(&mut r, &items), MissionResult::Accepted);
     assert_eq!(r.ap.mission().items, items);
 }
+
+#[test]
+fn a_parameter_that_would_invalidate_the_stored_mission_is_refused() {
+    let mut r = Rig::new("dive.toml");
+    let items = survey();
+    let deepest = items
+        .iter()
+        .map(|i| i.local_position(ORIGIN).unwrap()[2])
+        .fold(0.0, f64::max);
+    assert!(deepest > 1.0, "the survey dives: {deepest}");
+    assert_eq!(upload(&mut r, &items), MissionResult::Accepted);
+    for id in ["MIS_MAX_DEPTH", "DEPTH_MAX"] {
+        r.outs.clear();
+        r.gcs(GcsInput::ParamSet {
+            id: id.into(),
+            value: 1.0,
+        });
+        let answer = r.outs.iter().find_map(|o| match o {
+            Out::ParamValue { id: i, value, .. } if i == id => Some(*value),
+            _ => None,
+        });
+        assert!(
+            answer.is_some_and(|v| v > deepest),
+            "{id}: unchanged, {answer:?}"
+        );
+        assert!(
+            r.texts().iter().any(|t| t.contains(id)
+                && t.contains("of the stored mission would be")
+                && t.contains("clear or change the mission first")),
+            "{:?}",
+            r.texts()
+        );
+    }
+    assert_eq!(r.ap.mission().items, items, "kept");
+    // Deep enough for the mission: accepted; with no mission, anything in range.
+    r.gcs(GcsInput::ParamSet {
+        id: "MIS_MAX_DEPTH".into(),
+        value: deepest as f32 + 1.0,
+    });
+    assert!(
+        r.outs
+            .iter()
+            .any(|o| matches!(o, Out::ParamValue { id, value, .. }
+        if id == "MIS_MAX_DEPTH" && *value == f64::from(deepest as f32 + 1.0)))
+    );
+}

@@ -1,7 +1,8 @@
 """Persistence over real sockets: a value confirmed to a ground station is already on
 disk (the daemon SIGKILLed the instant the confirmation arrives, then the file read),
-temporary files of interrupted writes are swept at start, and a state directory that
-cannot be written stops the daemon at start with its name.
+temporary files of interrupted writes are swept at start, a state directory that cannot
+be written stops the daemon at start with its name, and a parameter change that would
+make the stored mission fail its check (and be dropped at the next start) is refused.
 
 The long form, hundreds of kills across parameter sets and mission uploads, is
 `python3 tests/soak/kill_loop.py` (docs/safety.md); here a few of each run in CI."""
@@ -12,7 +13,7 @@ import struct
 import subprocess
 
 from conftest import binary, write_config
-from missions import ORIGIN, upload
+from missions import ORIGIN, download, upload
 
 KILLS = 6
 
@@ -61,3 +62,20 @@ def test_an_unwritable_state_directory_stops_the_daemon_at_start(tmp_path):
     assert run.returncode != 0, run
     assert f"state directory {blocker / 'state'} cannot be written" in run.stderr, run.stderr[-2000:]
     assert "listening on" not in run.stdout, "no link opened"
+
+
+def test_a_parameter_that_would_drop_the_stored_mission_is_refused(stack, tmp_path):
+    state = tmp_path / "kept"
+    _, ap, gcs = stack(state_dir=state)
+    wp = dict(frame=3, command=16, current=0, autocontinue=1, params=[0.0] * 4,
+              x=round(ORIGIN[0] * 1e7), y=round(ORIGIN[1] * 1e7), z=-3.0)  # 3 m deep
+    assert upload(gcs, [wp]).type == 0
+    answer = gcs.set_param("MIS_MAX_DEPTH", 2.0)
+    assert answer.param_value > 3.0, answer
+    text = gcs.wait("STATUSTEXT", lambda t: "MIS_MAX_DEPTH" in t.text and "stored mission" in t.text).text
+    assert "clear or change the mission first" in text, text
+    ap.stop()
+    # The next start still has it (a 2 m limit would have dropped it there).
+    _, _, gcs = stack(state_dir=state)
+    _, items = download(gcs, with_home=True)
+    assert [(i["x"], i["z"]) for i in items] == [(wp["x"], wp["z"])], items

@@ -257,6 +257,35 @@ pub struct AutopilotConfig {
     pub fdi: FdiSection,
     /// The battery failsafe.
     pub battery: BatterySettings,
+    /// Which ground station owns the vehicle.
+    #[serde(default)]
+    pub gcs: GcsSection,
+}
+
+/// `[gcs]`: ground-station ownership, as ArduPilot's SYSID_MYGCS and SYSID_ENFORCE.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GcsSection {
+    /// The owning ground station's system id: only its HEARTBEAT keeps the GCS
+    /// failsafe off (255, QGroundControl's, MAVProxy's and pymavlink's default).
+    #[serde(default = "gcs_owner")]
+    pub owner: u8,
+    /// Accept what changes the vehicle's state from the owner only.
+    #[serde(default)]
+    pub enforce: bool,
+}
+
+impl Default for GcsSection {
+    fn default() -> Self {
+        GcsSection {
+            owner: gcs_owner(),
+            enforce: false,
+        }
+    }
+}
+
+fn gcs_owner() -> u8 {
+    255
 }
 
 fn one() -> u8 {

@@ -41,6 +41,7 @@ use super::mission_state::{Missions, path_limits};
 use super::modes::FlightMode;
 use super::navigation::Navigation;
 use super::outbox::Outbox;
+use super::ownership::Ownership;
 use super::param_store::ParamStore;
 use super::params::{Params, Settings};
 use super::rtl::Rtl;
@@ -57,6 +58,8 @@ pub struct Autopilot {
     pub(super) settings: Settings,
     /// Durable parameters: confirmations held until their values are on disk.
     pub(super) param_store: ParamStore,
+    /// Which ground station owns the vehicle; refusals of the others.
+    pub(super) ownership: Ownership,
     pub(super) vehicle: Vehicle,
     /// Changed only by `enter_mode`.
     mode: FlightMode,
@@ -119,6 +122,7 @@ impl Autopilot {
             params,
             settings,
             param_store: ParamStore::default(),
+            ownership: Ownership::default(),
             vehicle: cfg.vehicle,
             mode: FlightMode::Manual,
             intended: FlightMode::Manual,

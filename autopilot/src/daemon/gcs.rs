@@ -22,7 +22,12 @@ impl Autopilot {
             // Our own messages echoed back by a router.
             return;
         }
+        if self.refused_not_owner(link, source, &input) {
+            return;
+        }
         match input {
+            // Only the owner's heartbeat keeps the GCS failsafe off.
+            GcsInput::Heartbeat { gcs: true } if source.0 != self.settings.gcs.owner => {}
             GcsInput::Heartbeat { gcs: true } => {
                 if self.failsafes.gcs_heard(now) {
                     self.say(Severity::Notice, "GCS heartbeat back: failsafe cleared");
@@ -244,7 +249,13 @@ impl Autopilot {
     }
 
     /// The COMMAND_ACK of command `cmd` for `target` on `link`.
-    fn ack(&mut self, link: LinkId, target: (u8, u8), cmd: CommandId, result: AckResult) {
+    pub(super) fn ack(
+        &mut self,
+        link: LinkId,
+        target: (u8, u8),
+        cmd: CommandId,
+        result: AckResult,
+    ) {
         self.send(
             Dest::Link(link),
             Out::CommandAck {

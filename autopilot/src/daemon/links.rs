@@ -1,6 +1,7 @@
 //! Ground-station links on tokio: each link (or TCP client) is a task that decodes
 //! frames into [`Inbound`] events for the core task and writes the frames the core
-//! encodes for it. Addresses are rust-mavlink strings (`link::Address`):
+//! encodes for it. Each TCP client and each sender to a `udpin:` link is a link of its
+//! own. Addresses are rust-mavlink strings (`link::Address`):
 //! `udpin:`, `udpout:`/`udpbcast:`, `tcpin:` (any number of clients), `tcpout:` and
 //! `serial:DEV:BAUD` (8N1). A link that can drop (`tcpout:`, `serial:`, and the plant
 //! link) is kept open by [`reconnecting`].
@@ -207,12 +208,13 @@ pub async fn serve(
 ) -> std::io::Result<()> {
     let open = Open { ids, core, options };
     match bound {
-        Bound::Udp(sock, peer) => {
-            if peer.is_none() {
+        Bound::Udp(sock, peer) => match peer {
+            Some(peer) => udp_out(sock, peer, &open).await,
+            None => {
                 let _ = ready.send(format!("udpin:{}", sock.local_addr()?));
+                udp_in(sock, &open).await
             }
-            udp(sock, peer, &open).await
-        }
+        },
         Bound::TcpIn(listener) => {
             let _ = ready.send(format!("tcpin:{}", listener.local_addr()?));
             loop {
@@ -289,16 +291,60 @@ impl Open {
     }
 }
 
-async fn udp(sock: UdpSocket, fixed: Option<SocketAddr>, open: &Open) -> std::io::Result<()> {
-    let name = match fixed {
-        Some(p) => format!("udpout {p}"),
-        None => format!("udpin {}", sock.local_addr()?),
-    };
-    let Some((link, mut rx)) = open.open(name).await else {
+/// A `udpout:`/`udpbcast:` link: one peer, fixed.
+async fn udp_out(sock: UdpSocket, peer: SocketAddr, open: &Open) -> std::io::Result<()> {
+    let Some((link, mut rx)) = open.open(format!("udpout {peer}")).await else {
         return Ok(());
     };
-    let core = &open.core;
-    let mut peer = fixed;
+    let mut buf = vec![0u8; 65_536];
+    let mut events = Vec::new();
+    loop {
+        tokio::select! {
+            r = sock.recv_from(&mut buf) => {
+                let n = match r {
+                    Ok((n, _)) => n,
+                    // ICMP port unreachable from an earlier send: nobody listens yet.
+                    Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => continue,
+                    Err(e) => return Err(e),
+                };
+                datagram_frames(&buf[..n], link, &mut events);
+                for e in events.drain(..) {
+                    if open.core.send(e).await.is_err() {
+                        return Ok(());
+                    }
+                }
+            }
+            frame = rx.recv() => {
+                let Some(frame) = frame else { return Ok(()) };
+                let _ = sock.send_to(&frame, peer).await;
+            }
+        }
+    }
+}
+
+/// A `udpin:` peer quiet this long is forgotten (its link closes).
+const PEER_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// At most this many `udpin:` peers at once; a new sender beyond them is ignored until
+/// one is forgotten.
+const MAX_PEERS: usize = 16;
+
+/// One sender of a `udpin:` link.
+struct UdpPeer {
+    link: LinkId,
+    heard: tokio::time::Instant,
+    writer: tokio::task::JoinHandle<()>,
+}
+
+/// A `udpin:` link: each sender is a ground station of its own, as a TCP client is (its
+/// own link id, so an answer goes to whoever asked and telemetry to every one), until
+/// it has been quiet for [`PEER_TIMEOUT`]. A second sender therefore never takes the
+/// first one's telemetry.
+async fn udp_in(sock: UdpSocket, open: &Open) -> std::io::Result<()> {
+    let sock = Arc::new(sock);
+    let local = sock.local_addr()?;
+    let mut peers: std::collections::HashMap<SocketAddr, UdpPeer> = Default::default();
+    let mut sweep = tokio::time::interval(Duration::from_secs(1));
     let mut buf = vec![0u8; 65_536];
     let mut events = Vec::new();
     loop {
@@ -306,24 +352,48 @@ async fn udp(sock: UdpSocket, fixed: Option<SocketAddr>, open: &Open) -> std::io
             r = sock.recv_from(&mut buf) => {
                 let (n, from) = match r {
                     Ok(x) => x,
-                    // ICMP port unreachable from an earlier send: nobody listens yet.
                     Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => continue,
                     Err(e) => return Err(e),
                 };
-                if fixed.is_none() {
-                    peer = Some(from);
+                if !peers.contains_key(&from) {
+                    if peers.len() >= MAX_PEERS {
+                        continue;
+                    }
+                    let Some((link, mut rx)) = open.open(format!("udpin {local} from {from}")).await
+                    else {
+                        return Ok(());
+                    };
+                    let s = sock.clone();
+                    let writer = tokio::spawn(async move {
+                        while let Some(frame) = rx.recv().await {
+                            let _ = s.send_to(&frame, from).await;
+                        }
+                    });
+                    let heard = tokio::time::Instant::now();
+                    peers.insert(from, UdpPeer { link, heard, writer });
                 }
-                datagram_frames(&buf[..n], link, &mut events);
+                let peer = peers.get_mut(&from).expect("inserted above");
+                peer.heard = tokio::time::Instant::now();
+                datagram_frames(&buf[..n], peer.link, &mut events);
                 for e in events.drain(..) {
-                    if core.send(e).await.is_err() {
+                    if open.core.send(e).await.is_err() {
                         return Ok(());
                     }
                 }
             }
-            frame = rx.recv() => {
-                let Some(frame) = frame else { return Ok(()) };
-                if let Some(p) = peer {
-                    let _ = sock.send_to(&frame, p).await;
+            _ = sweep.tick() => {
+                let quiet: Vec<SocketAddr> = peers
+                    .iter()
+                    .filter(|(_, p)| p.heard.elapsed() > PEER_TIMEOUT)
+                    .map(|(a, _)| *a)
+                    .collect();
+                for a in quiet {
+                    let p = peers.remove(&a).expect("listed above");
+                    p.writer.abort();
+                    info!("udpin {local}: {a} quiet for {} s, forgotten", PEER_TIMEOUT.as_secs());
+                    if open.core.send(Inbound::Closed { link: p.link }).await.is_err() {
+                        return Ok(());
+                    }
                 }
             }
         }

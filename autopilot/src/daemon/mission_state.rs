@@ -247,6 +247,21 @@ impl Missions {
         Ok(())
     }
 
+    /// Whether the stored mission would still pass an upload's check with `settings`
+    /// (a parameter change that would make it fail is refused: the mission would be
+    /// dropped at the next start). The error names the first item, in wire numbers.
+    pub(super) fn still_valid(&self, settings: &Settings) -> Result<(), String> {
+        let limits = upload_limits(settings, self.origin);
+        mission::items::check_mission(&self.protocol.mission().items, &limits).map_err(
+            |(i, result)| {
+                format!(
+                    "item {} of the stored mission would be {result:?}",
+                    wire_seq(i)
+                )
+            },
+        )
+    }
+
     /// Restores a persisted mission with its id and origin (the current origin when it
     /// has none), checked as an upload is, an error naming the item's wire sequence.
     pub(super) fn restore(&mut self, stored: Stored, settings: &Settings) -> Result<(), Denial> {

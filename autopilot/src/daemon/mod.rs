@@ -44,6 +44,8 @@ pub mod missions;
 pub mod modes;
 pub mod navigation;
 pub mod outbox;
+pub mod owner;
+pub mod ownership;
 pub mod param_store;
 pub mod parameters;
 pub mod params;

@@ -16,7 +16,7 @@ use std::time::Duration;
 use super::core::Autopilot;
 use super::io::{Dest, LinkId, Out, Severity};
 use super::param_store::ParamSnapshot;
-use super::params::ParamErrorCode;
+use super::params::{ParamError, ParamErrorCode};
 use super::telemetry::OnDemand;
 
 impl Autopilot {
@@ -69,14 +69,27 @@ impl Autopilot {
         }
     }
 
-    /// PARAM_SET: applied at once, confirmed once on disk.
+    /// PARAM_SET: applied at once, confirmed once on disk. A value that would make the
+    /// stored mission fail its check (MIS_MAX_DEPTH above an item's depth, ...) is
+    /// refused: clear or change the mission first.
     pub(super) fn param_set(&mut self, link: LinkId, source: (u8, u8), id: String, value: f32) {
         let armed = self.failsafes.armed();
-        match self
+        let mut trial = self.settings.clone();
+        let checked = self
             .params
-            .set(&mut self.settings, &id, f64::from(value), armed)
-        {
+            .set(&mut trial, &id, f64::from(value), armed)
+            .and_then(|i| {
+                self.missions
+                    .still_valid(&trial)
+                    .map(|()| i)
+                    .map_err(|why| ParamError::Invalid {
+                        id: id.clone(),
+                        reason: format!("{why}: clear or change the mission first"),
+                    })
+            });
+        match checked {
             Ok(i) => {
+                self.settings = trial;
                 self.apply_settings();
                 let answer = self.param_value(i);
                 self.param_store.changed(answer, (link, source), id);

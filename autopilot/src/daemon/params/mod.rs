@@ -181,7 +181,7 @@ impl Params {
     /// The table for these settings, in index order: [`table::SCHEME`], the FAESO's
     /// tunables, those of each scheme of [`SCHEMES`] in the controllers file (its
     /// law's, then its observer's unless a FAESO), [`table::LIMITS`], the gate's and
-    /// [`table::SWITCHES`], [`table::BATTERY`].
+    /// [`table::SWITCHES`], [`table::BATTERY`], [`table::OWNER`].
     pub fn new(s: &Settings) -> Self {
         let mut p = Params::default();
         for e in &table::SCHEME {
@@ -253,7 +253,11 @@ impl Params {
                 }),
             );
         }
-        for e in table::SWITCHES.iter().chain(&table::BATTERY) {
+        for e in table::SWITCHES
+            .iter()
+            .chain(&table::BATTERY)
+            .chain(&table::OWNER)
+        {
             p.entry(e, s);
         }
         p

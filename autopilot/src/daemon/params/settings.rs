@@ -7,8 +7,8 @@ use control::{ControllerConfig, ControllerSpec};
 
 use super::super::battery::BatterySettings;
 use super::super::config::{
-    ArmingSection, DaemonConfig, FailsafeSection, ManualSection, MissionSection, ReferenceSection,
-    SetpointSection,
+    ArmingSection, DaemonConfig, FailsafeSection, GcsSection, ManualSection, MissionSection,
+    ReferenceSection, SetpointSection,
 };
 use super::super::limits::{VehicleLimits, axis_limits, top_speeds};
 
@@ -41,6 +41,8 @@ pub struct Settings {
     pub gate: GateSettings,
     /// The battery failsafe (BATT_*).
     pub battery: BatterySettings,
+    /// Ground-station ownership (SYSID_MYGCS, SYSID_ENFORCE).
+    pub gcs: GcsSection,
 }
 
 /// The fault detector's parameters.
@@ -88,6 +90,7 @@ impl Settings {
             },
             gate: c.file.navigation.gate(),
             battery: c.file.battery,
+            gcs: c.file.gcs,
         }
     }
 

@@ -6,7 +6,7 @@
 //!
 //! The groups are in parameter-index order (ground stations cache by index):
 //! [`SCHEME`], then the controllers' parameters, [`LIMITS`], the gate's `NAV_*`,
-//! [`SWITCHES`] and [`BATTERY`].
+//! [`SWITCHES`], [`BATTERY`] and [`OWNER`].
 
 use control::fdi::FdiConfig;
 use model::config::Tunable;
@@ -283,7 +283,26 @@ pub fn entries() -> impl Iterator<Item = &'static Entry> {
         .chain(&LIMITS)
         .chain(&SWITCHES)
         .chain(&BATTERY)
+        .chain(&OWNER)
 }
+
+/// Ground-station ownership, named as ArduPilot's parameters (last in index order).
+#[rustfmt::skip]
+pub const OWNER: [Entry; 2] = [
+    Entry {
+        tunable: Tunable::int("gcs.owner", "SYSID_MYGCS", 1.0, 255.0, "",
+            "the owning ground station's system id"),
+        file: Some(|c| f64::from(c.gcs.owner)),
+        get: |s| f64::from(s.gcs.owner),
+        set: |s, v| {
+            s.gcs.owner = v as u8;
+            Ok(())
+        },
+        cap: None,
+        disarmed_only: false,
+    },
+    switch!(gcs.enforce => "SYSID_ENFORCE", "changes accepted from SYSID_MYGCS only"),
+];
 
 /// A battery threshold at `battery.key` in the file and the settings, refused when it
 /// would put a critical level above its low one (BatterySettings::check).
