@@ -490,3 +490,24 @@ fn a_parameter_that_would_invalidate_the_stored_mission_is_refused() {
         if id == "MIS_MAX_DEPTH" && *value == f64::from(deepest as f32 + 1.0)))
     );
 }
+
+#[test]
+fn an_origin_that_would_put_the_stored_mission_out_of_bounds_is_refused() {
+    let mut r = Rig::new("dive.toml");
+    assert_eq!(upload(&mut r, &survey()), MissionResult::Accepted);
+    r.outs.clear();
+    // A degree north: every global waypoint 111 km from the origin, past MIS_MAX_DIST.
+    r.gcs(GcsInput::SetOrigin(Origin {
+        lat: ORIGIN.unwrap().lat + 1.0,
+        lon: ORIGIN.unwrap().lon,
+    }));
+    assert!(
+        r.texts()
+            .iter()
+            .any(|t| t.starts_with("Origin refused: item 1 of the stored mission")),
+        "{:?}",
+        r.texts()
+    );
+    assert_eq!(r.ap.mission().items, survey(), "kept");
+    assert!(r.written_missions.len() == 1, "nothing new to write");
+}

@@ -95,7 +95,7 @@ const PARAMETER_ONLY: [&str; 2] = ["CTRL_SCHEME", "FD_RESET"];
 /// The parameters of the shipped configuration in index order: ground stations cache
 /// by index, so this order is kept.
 #[rustfmt::skip]
-const ORDER: [&str; 104] = [
+const ORDER: [&str; 106] = [
     "CTRL_SCHEME", "CTRL_RATE_HZ",
     "FAESO_EY_MIN", "FAESO_EY_MAX", "FAESO_W_MIN", "FAESO_W_MAX", "FAESO_ZETA",
     "FADSC_K1_X", "FADSC_K1_Y", "FADSC_K1_Z", "FADSC_K1_PSI",
@@ -120,6 +120,7 @@ const ORDER: [&str; 104] = [
     "FS_GCS_ENABLE", "FS_GCS_ACTION", "FD_ENABLE", "FD_REALLOC", "FD_RESET",
     "BATT_CAPACITY", "BATT_LOW_VOLT", "BATT_CRT_VOLT", "BATT_LOW_TIMER", "BATT_LOW_MAH",
     "BATT_CRT_MAH", "BATT_FS_LOW_ACT", "BATT_FS_CRT_ACT", "BATT_VOLT_WIN", "BATT_LOST_TIME",
+    "SYSID_MYGCS", "SYSID_ENFORCE",
 ];
 
 /// Which file a tunable is a key of.

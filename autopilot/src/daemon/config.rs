@@ -266,10 +266,11 @@ pub struct AutopilotConfig {
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct GcsSection {
-    /// The owning ground station's system id: only its HEARTBEAT keeps the GCS
-    /// failsafe off (255, QGroundControl's, MAVProxy's and pymavlink's default).
+    /// The owning ground station's system id, 1..255 (checked with the other
+    /// tunables, so a wider type): only its HEARTBEAT keeps the GCS failsafe off (255,
+    /// QGroundControl's, MAVProxy's and pymavlink's default).
     #[serde(default = "gcs_owner")]
-    pub owner: u8,
+    pub owner: u32,
     /// Accept what changes the vehicle's state from the owner only.
     #[serde(default)]
     pub enforce: bool,
@@ -284,7 +285,7 @@ impl Default for GcsSection {
     }
 }
 
-fn gcs_owner() -> u8 {
+fn gcs_owner() -> u32 {
     255
 }
 

@@ -27,7 +27,8 @@ impl Autopilot {
         }
         match input {
             // Only the owner's heartbeat keeps the GCS failsafe off.
-            GcsInput::Heartbeat { gcs: true } if source.0 != self.settings.gcs.owner => {}
+            GcsInput::Heartbeat { gcs: true } if u32::from(source.0) != self.settings.gcs.owner => {
+            }
             GcsInput::Heartbeat { gcs: true } => {
                 if self.failsafes.gcs_heard(now) {
                     self.say(Severity::Notice, "GCS heartbeat back: failsafe cleared");

@@ -247,19 +247,29 @@ impl Missions {
         Ok(())
     }
 
-    /// Whether the stored mission would still pass an upload's check with `settings`
-    /// (a parameter change that would make it fail is refused: the mission would be
-    /// dropped at the next start). The error names the first item, in wire numbers.
-    pub(super) fn still_valid(&self, settings: &Settings) -> Result<(), String> {
-        let limits = upload_limits(settings, self.origin);
-        mission::items::check_mission(&self.protocol.mission().items, &limits).map_err(
-            |(i, result)| {
-                format!(
-                    "item {} of the stored mission would be {result:?}",
-                    wire_seq(i)
-                )
-            },
-        )
+    /// Whether a change to `settings` and `origin` keeps the stored mission valid: the
+    /// mission passes an upload's check with them, or it did not pass with the current
+    /// ones either (then this change is not what breaks it). A change that breaks it is
+    /// refused by the caller: the mission would be dropped at the next start. The error
+    /// names the first item, in wire numbers.
+    pub(super) fn still_valid(
+        &self,
+        settings: &Settings,
+        origin: Option<Origin>,
+        current: &Settings,
+    ) -> Result<(), String> {
+        let items = &self.protocol.mission().items;
+        let now = upload_limits(current, self.origin);
+        if mission::items::check_mission(items, &now).is_err() {
+            return Ok(());
+        }
+        let limits = upload_limits(settings, origin);
+        mission::items::check_mission(items, &limits).map_err(|(i, result)| {
+            format!(
+                "item {} of the stored mission would be {result:?}",
+                wire_seq(i)
+            )
+        })
     }
 
     /// Restores a persisted mission with its id and origin (the current origin when it

@@ -156,6 +156,18 @@ impl Autopilot {
             );
             return;
         }
+        // An origin that puts a global item of the stored mission out of bounds would
+        // drop it at the next start: refused.
+        if let Err(why) = self
+            .missions
+            .still_valid(&self.settings, Some(origin), &self.settings)
+        {
+            self.say(
+                Severity::Warning,
+                format!("Origin refused: {why}: clear or change the mission first"),
+            );
+            return;
+        }
         let moved = self.missions.set_origin(origin, &self.settings);
         // Home stays where it is in the local frame; its latitude and longitude move.
         self.sync_home_item();

@@ -49,8 +49,8 @@ pub struct Ownership {
 impl Ownership {
     /// Whether `system` may change the vehicle's state, given the owner and whether
     /// ownership is enforced; counts a refusal.
-    pub(super) fn allows(&mut self, system: u8, owner: u8, enforce: bool) -> bool {
-        let ok = !enforce || system == owner;
+    pub(super) fn allows(&mut self, system: u8, owner: u32, enforce: bool) -> bool {
+        let ok = !enforce || u32::from(system) == owner;
         self.refused += u64::from(!ok);
         ok
     }

@@ -70,8 +70,8 @@ impl Autopilot {
     }
 
     /// PARAM_SET: applied at once, confirmed once on disk. A value that would make the
-    /// stored mission fail its check (MIS_MAX_DEPTH above an item's depth, ...) is
-    /// refused: clear or change the mission first.
+    /// stored mission fail its check (MIS_MAX_DEPTH or DEPTH_MAX shallower than an item,
+    /// MIS_MAX_DIST nearer than one) is refused: clear or change the mission first.
     pub(super) fn param_set(&mut self, link: LinkId, source: (u8, u8), id: String, value: f32) {
         let armed = self.failsafes.armed();
         let mut trial = self.settings.clone();
@@ -80,7 +80,7 @@ impl Autopilot {
             .set(&mut trial, &id, f64::from(value), armed)
             .and_then(|i| {
                 self.missions
-                    .still_valid(&trial)
+                    .still_valid(&trial, self.missions.origin(), &self.settings)
                     .map(|()| i)
                     .map_err(|why| ParamError::Invalid {
                         id: id.clone(),

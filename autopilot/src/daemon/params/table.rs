@@ -295,7 +295,7 @@ pub const OWNER: [Entry; 2] = [
         file: Some(|c| f64::from(c.gcs.owner)),
         get: |s| f64::from(s.gcs.owner),
         set: |s, v| {
-            s.gcs.owner = v as u8;
+            s.gcs.owner = v as u32;
             Ok(())
         },
         cap: None,
