@@ -3,6 +3,7 @@
 #![allow(dead_code)] // each test file uses part of it
 
 pub mod commands;
+pub mod missions;
 
 use std::path::PathBuf;
 use std::time::Duration;
