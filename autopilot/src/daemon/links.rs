@@ -325,8 +325,8 @@ async fn udp_out(sock: UdpSocket, peer: SocketAddr, open: &Open) -> std::io::Res
 /// A `udpin:` peer quiet this long is forgotten (its link closes).
 const PEER_TIMEOUT: Duration = Duration::from_secs(30);
 
-/// At most this many `udpin:` peers at once; a new sender beyond them is ignored until
-/// one is forgotten.
+/// At most this many `udpin:` peers at once; a new sender beyond them is ignored (and
+/// logged, once) until one is forgotten.
 const MAX_PEERS: usize = 16;
 
 /// One sender of a `udpin:` link.
@@ -344,6 +344,7 @@ async fn udp_in(sock: UdpSocket, open: &Open) -> std::io::Result<()> {
     let sock = Arc::new(sock);
     let local = sock.local_addr()?;
     let mut peers: std::collections::HashMap<SocketAddr, UdpPeer> = Default::default();
+    let mut full = false;
     let mut sweep = tokio::time::interval(Duration::from_secs(1));
     let mut buf = vec![0u8; 65_536];
     let mut events = Vec::new();
@@ -357,6 +358,10 @@ async fn udp_in(sock: UdpSocket, open: &Open) -> std::io::Result<()> {
                 };
                 if !peers.contains_key(&from) {
                     if peers.len() >= MAX_PEERS {
+                        if !full {
+                            warn!("udpin {local}: {MAX_PEERS} stations already, {from} ignored (said once)");
+                            full = true;
+                        }
                         continue;
                     }
                     let Some((link, mut rx)) = open.open(format!("udpin {local} from {from}")).await

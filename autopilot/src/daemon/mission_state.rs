@@ -179,13 +179,13 @@ impl Missions {
         }
     }
 
-    /// The outcome of the write [`Missions::take_persist`] gave: the held ACKs go out;
-    /// or (an error) the mission and origin go back to what the disk holds and the held
+    /// The outcome of the write [`Missions::take_persist`] gave: `written`, the held ACKs
+    /// go out; not, the mission and origin go back to what the disk holds and the held
     /// ACKs become MAV_MISSION_ERROR. Returns whether it went back.
-    pub(super) fn persisted(&mut self, result: Result<(), ()>, settings: &Settings) -> bool {
+    pub(super) fn persisted(&mut self, written: bool, settings: &Settings) -> bool {
         self.writing = false;
         let held = std::mem::take(&mut self.held);
-        let failed = result.is_err();
+        let failed = !written;
         if failed {
             let durable = self.durable.clone();
             self.origin = durable.origin;

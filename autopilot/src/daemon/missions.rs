@@ -122,17 +122,11 @@ impl Autopilot {
     /// MISSION_ACK goes out ACCEPTED, or (an error) MAV_MISSION_ERROR with the mission
     /// and origin back to what the disk holds and a STATUSTEXT with the reason.
     pub fn handle_mission_persisted(&mut self, result: Result<(), String>) {
-        let why = result.as_ref().err().cloned();
-        if self
-            .missions
-            .persisted(result.map(|_| ()).map_err(|_| ()), &self.settings)
-        {
+        if self.missions.persisted(result.is_ok(), &self.settings) {
+            let why = result.err().unwrap_or_default();
             self.say(
                 Severity::Error,
-                format!(
-                    "Mission not saved ({}): the stored one kept",
-                    why.unwrap_or_default()
-                ),
+                format!("Mission not saved ({why}): the stored one kept"),
             );
             self.send_mission_current();
         }
