@@ -66,7 +66,8 @@ fn axis(v: i16) -> Option<f64> {
     (v != i16::MAX).then(|| f64::from(v) / 1000.0)
 }
 
-fn request(cmd: MavCmd, params: [f32; 7], confirmation: u8) -> GcsInput {
+/// A command's request: `cmd` with its parameters decoded.
+pub(super) fn request(cmd: MavCmd, params: [f32; 7], confirmation: u8) -> GcsInput {
     GcsInput::Command(CommandRequest {
         cmd: cmd.into(),
         command: command(cmd, &params),

@@ -118,8 +118,7 @@ pub fn decode(msg: &MavMessage, sys: u8, comp: u8) -> Option<GcsInput> {
         ) && p[1].is_nan()
         {
             p[1] = 0.0;
-            let input = inbound::decode(&with_params(msg, &p), sys, comp)?;
-            return Some(renumbered(input));
+            return Some(renumbered(inbound::request(cmd, p, confirmation)));
         }
         if cmd == MavCmd::MAV_CMD_DO_SET_MODE {
             return Some(GcsInput::Command(CommandRequest {
@@ -146,17 +145,6 @@ pub fn decode(msg: &MavMessage, sys: u8, comp: u8) -> Option<GcsInput> {
         },
         (input, _) => renumbered(input),
     })
-}
-
-/// `msg` (a COMMAND_LONG or COMMAND_INT) with parameters 1 and 2 from `p`.
-fn with_params(msg: &MavMessage, p: &[f32; 7]) -> MavMessage {
-    let mut m = msg.clone();
-    match &mut m {
-        MavMessage::COMMAND_LONG(c) => (c.param1, c.param2) = (p[0], p[1]),
-        MavMessage::COMMAND_INT(c) => (c.param1, c.param2) = (p[0], p[1]),
-        _ => {}
-    }
-    m
 }
 
 /// DO_SET_MODE(base, main, sub) in PX4's numbers.
