@@ -1,11 +1,17 @@
-//! The daemon over MAVLink, measured (issue 4):
+//! The daemon over MAVLink, measured (issue 4, and the real-time loop):
 //!
 //! 1. lockstep: a 100 s dive (plant-sim, unpaced lockstep, 1 kHz) against the autopilot
 //!    process; target: at least 20x faster than real time;
-//! 2. real time, plant-sim free-running at 1 kHz, control at 200 Hz and at 1 kHz, with a
-//!    ground station flooding the GCS link with 10,000 messages/s: control-period jitter
-//!    p99 and measurement-to-actuator latency p99 as the daemon measures them itself
-//!    (`--stats`); targets: jitter p99 <= 200 us, latency p99 <= 1 ms.
+//! 2. the machine's floor: a bare loop sleeping to absolute deadlines (clock_nanosleep
+//!    TIMER_ABSTIME, the daemon's own `Ticker`) at 200 Hz and 1 kHz, SCHED_OTHER and
+//!    SCHED_FIFO, alone;
+//! 3. real time, plant-sim free-running at 1 kHz, the daemon's control thread at 200 Hz
+//!    and 1 kHz (SCHED_FIFO 50; and SCHED_OTHER under the flood), idle and with a
+//!    ground station flooding the GCS link with 10,000 messages/s, while a bare
+//!    SCHED_FIFO loop at the same rate runs beside it under the same load: lateness
+//!    (wake-up minus deadline) p50/p99/max and missed deadlines of both, the daemon's as
+//!    it measures them itself (`--stats`), with its jitter and latency; target: the
+//!    daemon's lateness p99 <= 1.5x the bare loop's beside it, 0 missed deadlines.
 //!
 //! `cargo bench -p autopilot --bench daemon` (plain harness: prints a table).
 
@@ -197,7 +203,68 @@ fn lockstep_dive() {
     );
 }
 
-fn realtime(rate_hz: f64, flood: bool) {
+/// Lateness figures (us) and missed deadlines of a loop.
+struct Late {
+    p50: f64,
+    p99: f64,
+    max: f64,
+    missed: u64,
+    n: u64,
+}
+
+impl std::fmt::Display for Late {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(
+            f,
+            "lateness p50 {:.0} us p99 {:.0} us max {:.0} us, {} missed of {}",
+            self.p50, self.p99, self.max, self.missed, self.n
+        )
+    }
+}
+
+/// A bare loop on the daemon's `Ticker` (clock_nanosleep to absolute deadlines) in a
+/// thread of its own, SCHED_FIFO 50 when `fifo` (if permitted), until `stop` or for
+/// `secs`.
+fn bare(
+    rate_hz: f64,
+    fifo: bool,
+    secs: f64,
+    stop: Arc<AtomicBool>,
+) -> std::thread::JoinHandle<Late> {
+    use autopilot::daemon::realtime::{self, RealtimeSection, Ticker};
+    std::thread::spawn(move || {
+        if fifo {
+            let e = realtime::enter(&RealtimeSection {
+                priority: 50,
+                lock_memory: false,
+            });
+            if let Some(w) = e.warning() {
+                println!("bare loop: {w}");
+            }
+        }
+        let mut h = autopilot::daemon::stats::Histogram::default();
+        let mut t = Ticker::new(Duration::from_secs_f64(1.0 / rate_hz));
+        let (mut missed, n) = (0, (secs * rate_hz) as u64);
+        for _ in 0..n {
+            if stop.load(Ordering::Relaxed) {
+                break;
+            }
+            let tick = t.wait();
+            h.record(tick.lateness.as_secs_f64() * 1e6);
+            missed += tick.missed;
+        }
+        let s = h.summary();
+        Late {
+            p50: s.p50_us,
+            p99: s.p99_us,
+            max: s.max_us,
+            missed,
+            n: s.count + missed,
+        }
+    })
+}
+
+fn realtime(rate_hz: f64, flood: bool, priority: u8) {
     let scenario = tmp("dive-rt.toml");
     let text = std::fs::read_to_string(config("scenarios/dive.toml"))
         .unwrap()
@@ -211,6 +278,7 @@ fn realtime(rate_hz: f64, flood: bool) {
         &[
             ("lockstep = true", "lockstep = false"),
             ("rate_hz = 200.0", &format!("rate_hz = {rate_hz:.1}")),
+            ("priority = 50", &format!("priority = {priority}")),
         ],
     );
     let (mut child, gcs_port) = daemon(&cfg, port, &stats);
@@ -231,6 +299,9 @@ fn realtime(rate_hz: f64, flood: bool) {
         param_id: "".into(),
     });
     let run_for = Duration::from_secs(10);
+    // The floor under the same load: a bare SCHED_FIFO loop beside the daemon.
+    let stop_bare = Arc::new(AtomicBool::new(false));
+    let beside = bare(rate_hz, true, 1e6, stop_bare.clone());
     let start = Instant::now();
     let mut sent = 0u64;
     let mut seq = 0u8;
@@ -257,44 +328,35 @@ fn realtime(rate_hz: f64, flood: bool) {
         std::thread::sleep(Duration::from_micros(900));
     }
     let rate = sent as f64 / start.elapsed().as_secs_f64();
+    stop_bare.store(true, Ordering::Relaxed);
+    let beside = beside.join().unwrap();
     stop(&mut child);
     stop_plant.store(true, Ordering::Relaxed);
     thread.join().unwrap();
     let st = json(&stats);
+    let l = &st["lateness"];
+    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    let missed = st["missed_deadlines"].as_u64().unwrap();
+    let daemon = Late {
+        p50: f(&l["p50_us"]),
+        p99: f(&l["p99_us"]),
+        max: f(&l["max_us"]),
+        missed,
+        n: l["count"].as_u64().unwrap() + missed,
+    };
+    let ratio = daemon.p99 / beside.p99.max(1.0);
+    let sched = if priority > 0 {
+        "SCHED_FIFO"
+    } else {
+        "SCHED_OTHER"
+    };
     println!(
-        "real time, control {rate_hz:.0} Hz, GCS flood {:.0} msg/s: {} steps, jitter p99 {} us (max {:.0}), latency p50 {} us p99 {} us (max {:.0})",
-        rate,
+        "real time {rate_hz:.0} Hz, daemon {sched}, GCS {rate:.0} msg/s:\n  daemon: {daemon}; {} steps, {} deadlines without a measurement; jitter p99 {} us; latency p50 {} us p99 {} us\n  bare SCHED_FIFO loop beside it: {beside}\n  daemon p99 / bare p99 = {ratio:.2} (target <= 1.5), missed {missed} (target 0)",
         st["steps"],
+        st["without_measurement"],
         st["jitter"]["p99_us"],
-        st["jitter"]["max_us"].as_f64().unwrap(),
         st["latency"]["p50_us"],
         st["latency"]["p99_us"],
-        st["latency"]["max_us"].as_f64().unwrap(),
-    );
-}
-
-/// The machine's own floor: a thread sleeping to a fixed period (what any control loop
-/// waiting for its next instant, or for a measurement, is subject to).
-fn sleep_floor(rate_hz: f64) {
-    let period = Duration::from_secs_f64(1.0 / rate_hz);
-    let n = (10.0 * rate_hz) as usize;
-    let mut h = autopilot::daemon::stats::Histogram::default();
-    let start = Instant::now();
-    let (mut next, mut prev) = (start + period, start);
-    for _ in 0..n {
-        let now = Instant::now();
-        if next > now {
-            std::thread::sleep(next - now);
-        }
-        let t = Instant::now();
-        h.record(((t - prev).as_secs_f64() - period.as_secs_f64()).abs() * 1e6);
-        prev = t;
-        next += period;
-    }
-    let s = h.summary();
-    println!(
-        "machine floor, a bare {rate_hz:.0} Hz sleep loop: jitter p50 {} us p99 {} us (max {:.0})",
-        s.p50_us, s.p99_us, s.max_us
     );
 }
 
@@ -306,8 +368,15 @@ fn main() {
     let _ = std::io::stdout().flush();
     lockstep_dive();
     for rate in [200.0, 1000.0] {
-        sleep_floor(rate);
-        realtime(rate, true);
+        for fifo in [false, true] {
+            let sched = if fifo { "SCHED_FIFO" } else { "SCHED_OTHER" };
+            let late = bare(rate, fifo, 5.0, Arc::default()).join().unwrap();
+            println!("bare loop alone, {rate:.0} Hz, {sched}: {late}");
+        }
     }
-    realtime(200.0, false);
+    for rate in [200.0, 1000.0] {
+        realtime(rate, false, 50);
+        realtime(rate, true, 50);
+        realtime(rate, true, 0);
+    }
 }

@@ -448,7 +448,7 @@ fn random_messages_encode_and_decode() {
     proptest!(config(200_000), |(m in message())| {
         let f = frame(GCS, 0, &m);
         let mut events = Vec::new();
-        autopilot::daemon::links::datagram_frames(&f, 1, &mut events);
+        autopilot::daemon::links::datagram_frames(&f, 1, |_| Ok(()), &mut events);
         prop_assert_eq!(events.len(), 1);
         if let autopilot::daemon::links::Inbound::Frame { msg, .. } = &events[0] {
             prop_assert_eq!(msg.message_id(), m.message_id());

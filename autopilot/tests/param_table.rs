@@ -32,18 +32,16 @@ fn file(name: &str) -> Value {
 }
 
 /// Keys of `config/autopilot.toml` that are not tunables declared with a range, and why.
-const NOT_DECLARED: [(&str, &str); 5] = [
+const NOT_DECLARED: [(&str, &str); 6] = [
     ("mavlink.", "the MAVLink identity, fixed at start"),
     ("links.", "the links, opened at start"),
-    (
-        "vehicle.",
-        "files, and the scheme by name (CTRL_SCHEME picks one by number)",
-    ),
+    ("vehicle.", "files, the scheme by name (CTRL_SCHEME)"),
     (
         "telemetry.",
         "stream rates: SET_MESSAGE_INTERVAL, bounds in daemon::telemetry",
     ),
     ("fdi.settings", "a file"),
+    ("realtime.", "the control thread, set up at start"),
 ];
 
 /// Declared tunables of `config/autopilot.toml` without a parameter, and why.

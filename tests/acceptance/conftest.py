@@ -135,9 +135,18 @@ def start_autopilot(config, state_dir, plant_port=None, *extra):
 class Gcs:
     """pymavlink as a ground station, with a heartbeat thread that can be stopped."""
 
-    def __init__(self, port=None, url=None, source_system=255):
+    def __init__(self, port=None, url=None, source_system=255, key=None):
         url = url or f"udpout:127.0.0.1:{port}"
+        if key is not None:
+            # MAVLink 2 from the start: pymavlink switches on the first MAVLink 2 frame
+            # it hears by making a new parser, which would forget the key.
+            os.environ["MAVLINK20"] = "1"
+            mavutil.set_dialect(mavutil.current_dialect)
         self.m = mavutil.mavlink_connection(url, source_system=source_system, source_component=190)
+        if key is not None:
+            # MAVLink 2 signing: everything sent is signed, and anything received that
+            # is not validly signed is refused (pymavlink counts it, never returns it).
+            self.m.setup_signing(key, sign_outgoing=True)
         self.beating = True
         self.lock = threading.Lock()
         self.texts = []

@@ -34,7 +34,7 @@ pub fn frame(src: (u8, u8), seq: u8, msg: &MavMessage) -> Vec<u8> {
 /// Whether the daemon would take any message in `bytes` as a command.
 fn commanding(bytes: &[u8]) -> bool {
     let mut ev = Vec::new();
-    links::datagram_frames(bytes, 0, &mut ev);
+    links::datagram_frames(bytes, 0, |_| Ok(()), &mut ev);
     ev.iter().any(|e| match e {
         Inbound::Frame { msg, .. } => !matches!(
             inbound::decode(msg, 1, 1),

@@ -32,8 +32,8 @@ struct Cli {
     plant: Option<String>,
     /// Ground-station link (repeatable; overrides the configuration), e.g.
     /// udpout:127.0.0.1:14550, tcpin:127.0.0.1:5760, udpin:0.0.0.0:14551; options after
-    /// commas: tcpin:127.0.0.1:5761,convention=px4 (PX4's mode, parameter and mission
-    /// numbering, for MAVSDK).
+    /// commas: convention=px4 (PX4's mode, parameter and mission numbering, for
+    /// MAVSDK), signing=require|sign|off, trusted=yes (SETUP_SIGNING taken over it).
     #[arg(long = "gcs", global = true)]
     gcs: Vec<String>,
     /// Directory of persisted state (parameters, mission).
@@ -71,6 +71,24 @@ enum Cmd {
         /// Write the simulated plant's ground truth (CSV, plant-sim's columns) here.
         #[arg(long)]
         truth: Option<PathBuf>,
+    },
+    /// Write the MAVLink 2 signing key into the state directory (`signing.key`, mode
+    /// 0600) as MAVProxy derives it from a passphrase (`signing setup PASSPHRASE`: its
+    /// SHA-256); the daemon reads it at its next start.
+    SigningKey {
+        /// The passphrase (it shows in the process list: prefer --passphrase-file).
+        #[arg(long, conflicts_with_all = ["passphrase_file", "key_hex", "remove"])]
+        passphrase: Option<String>,
+        /// A file whose first line is the passphrase (`-`: standard input).
+        #[arg(long, conflicts_with_all = ["key_hex", "remove"])]
+        passphrase_file: Option<PathBuf>,
+        /// The 32-byte key itself, as 64 hexadecimal digits (from a tool that shows its
+        /// key rather than a passphrase).
+        #[arg(long, conflicts_with = "remove")]
+        key_hex: Option<String>,
+        /// Remove the key: signing is off at the next start.
+        #[arg(long)]
+        remove: bool,
     },
     /// Write the dive report of a telemetry log (.tlog): SVG figures and index.html,
     /// whose path is printed.
@@ -120,6 +138,15 @@ fn real_main(cli: Cli) -> Result<()> {
                 anyhow::bail!("{} is not valid", file.display())
             }
         };
+    }
+    if let Some(Cmd::SigningKey {
+        passphrase,
+        passphrase_file,
+        key_hex,
+        remove,
+    }) = &cli.command
+    {
+        return signing_key(&cli, passphrase, passphrase_file, key_hex, *remove);
     }
     let cfg = match &cli.config {
         Some(file) => AutopilotConfig::load(file)?,
@@ -202,6 +229,61 @@ fn real_main(cli: Cli) -> Result<()> {
         let _ = t.join();
     }
     report.map(|_| ())
+}
+
+/// `autopilot signing-key`.
+fn signing_key(
+    cli: &Cli,
+    passphrase: &Option<String>,
+    file: &Option<PathBuf>,
+    key_hex: &Option<String>,
+    remove: bool,
+) -> Result<()> {
+    use autopilot::daemon::signing_store;
+    let dir = cli
+        .state_dir
+        .clone()
+        .unwrap_or_else(persist::default_state_dir);
+    std::fs::create_dir_all(&dir).with_context(|| dir.display().to_string())?;
+    if remove {
+        signing_store::save_key(&dir, None)?;
+        println!("{}: removed", signing_store::key_file(&dir).display());
+        return Ok(());
+    }
+    if let Some(hex) = key_hex {
+        let key = signing_store::parse_hex_key(hex.trim())
+            .context("--key-hex: expected 64 hexadecimal digits, not all zero")?;
+        signing_store::save_key(&dir, Some(&key))?;
+        println!(
+            "{}: written (mode 0600)",
+            signing_store::key_file(&dir).display()
+        );
+        return Ok(());
+    }
+    let phrase = match (passphrase, file) {
+        (Some(p), _) => p.clone(),
+        (None, Some(f)) => {
+            let text = if f.as_os_str() == "-" {
+                std::io::read_to_string(std::io::stdin())?
+            } else {
+                std::fs::read_to_string(f).with_context(|| f.display().to_string())?
+            };
+            text.lines().next().unwrap_or("").to_string()
+        }
+        (None, None) => {
+            anyhow::bail!("give --passphrase, --passphrase-file, --key-hex or --remove")
+        }
+    };
+    if phrase.is_empty() {
+        anyhow::bail!("the passphrase is empty");
+    }
+    let key = signing_store::key_of_passphrase(&phrase);
+    signing_store::save_key(&dir, Some(&key))?;
+    println!(
+        "{}: written (mode 0600)",
+        signing_store::key_file(&dir).display()
+    );
+    Ok(())
 }
 
 /// `autopilot report`: global-frame mission items are placed about the log's

@@ -14,6 +14,7 @@ use control::fdi::FdiConfig;
 use control::gate::NavigationSection;
 
 use super::battery::BatterySettings;
+pub use super::realtime::RealtimeSection;
 
 /// `[mavlink]`.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -234,6 +235,9 @@ pub struct AutopilotConfig {
     pub vehicle: VehicleSection,
     /// Control rate.
     pub control: ControlSection,
+    /// The control thread when not in lockstep (`SCHED_FIFO`, locked memory).
+    #[serde(default)]
+    pub realtime: RealtimeSection,
     /// Reference shaping.
     pub reference: ReferenceSection,
     /// Setpoint stream.

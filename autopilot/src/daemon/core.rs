@@ -151,6 +151,15 @@ impl Autopilot {
         }
     }
 
+    /// The real-time clock's timing of one deadline: woken `lateness` after it,
+    /// `missed` later deadlines skipped, a step taken or not (`measured`: a new
+    /// measurement had come).
+    pub fn handle_deadline(&mut self, lateness: Duration, missed: u64, measured: bool) {
+        self.stats.lateness.record(lateness.as_secs_f64() * 1e6);
+        self.stats.missed_deadlines += missed;
+        self.stats.without_measurement += u64::from(!measured);
+    }
+
     /// The control loop's timing so far.
     pub fn loop_report(&self) -> LoopReport {
         self.stats.report()

@@ -5,12 +5,18 @@
 //! Options:
 //! * `convention=ardusub|px4`: how the link numbers modes, integer parameters and
 //!   mission items ([`Convention`]); ArduSub's by default.
+//! * `signing=require|sign|off`: MAVLink 2 signing on this link once the vehicle has a
+//!   key ([`Policy`]); `require` by default.
+//! * `trusted=yes|no`: whether SETUP_SIGNING (a new key) is taken over this link; only
+//!   a link nobody else can reach (a USB cable, a serial line on the vehicle) should be;
+//!   `no` by default.
 
 use std::fmt;
 use std::str::FromStr;
 
 use link::Address;
 
+use super::signing::Policy;
 use super::wire::Convention;
 
 /// How a link speaks, from the options after its address.
@@ -18,6 +24,10 @@ use super::wire::Convention;
 pub struct LinkOptions {
     /// Its convention.
     pub convention: Convention,
+    /// Its signing policy.
+    pub signing: Policy,
+    /// SETUP_SIGNING is taken over it.
+    pub trusted: bool,
 }
 
 /// A configured ground-station link.
@@ -44,7 +54,19 @@ impl FromStr for GcsLink {
             };
             match key {
                 "convention" => options.convention = value.parse()?,
-                _ => return Err(format!("unknown link option {key:?}: expected convention")),
+                "signing" => options.signing = value.parse()?,
+                "trusted" => {
+                    options.trusted = match value {
+                        "yes" => true,
+                        "no" => false,
+                        _ => return Err(format!("trusted={value:?}: expected yes or no")),
+                    }
+                }
+                _ => {
+                    return Err(format!(
+                        "unknown link option {key:?}: expected convention, signing or trusted"
+                    ));
+                }
             }
         }
         Ok(GcsLink { address, options })
@@ -53,7 +75,13 @@ impl FromStr for GcsLink {
 
 impl fmt::Display for LinkOptions {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "convention {}", self.convention.name())
+        write!(
+            f,
+            "convention {}, signing {}{}",
+            self.convention.name(),
+            self.signing.name(),
+            if self.trusted { ", trusted" } else { "" }
+        )
     }
 }
 
@@ -72,6 +100,13 @@ mod tests {
             .parse()
             .unwrap();
         assert_eq!(l.options.convention, Convention::ArduSub);
+        let l: GcsLink = "serial:/dev/ttyACM0:115200,trusted=yes,signing=sign"
+            .parse()
+            .unwrap();
+        assert!(l.options.trusted);
+        assert_eq!(l.options.signing, Policy::Sign);
+        assert_eq!(LinkOptions::default().signing, Policy::Require);
+        assert!(!LinkOptions::default().trusted);
     }
 
     #[test]
@@ -80,6 +115,8 @@ mod tests {
         assert!(e("tcpin:127.0.0.1:1,convention=px5").contains("expected ardusub or px4"));
         assert!(e("tcpin:127.0.0.1:1,signing").contains("expected KEY=VALUE"));
         assert!(e("tcpin:127.0.0.1:1,speed=2").contains("unknown link option \"speed\""));
+        assert!(e("tcpin:127.0.0.1:1,signing=on").contains("off, sign or require"));
+        assert!(e("tcpin:127.0.0.1:1,trusted=1").contains("expected yes or no"));
         assert!(e("tcpin:127.0.0.1,convention=px4").contains("port"));
     }
 }

@@ -4,7 +4,8 @@
 //! own. Addresses are rust-mavlink strings (`link::Address`):
 //! `udpin:`, `udpout:`/`udpbcast:`, `tcpin:` (any number of clients), `tcpout:` and
 //! `serial:DEV:BAUD` (8N1). A link that can drop (`tcpout:`, `serial:`, and the plant
-//! link) is kept open by [`reconnecting`].
+//! link) is kept open by [`reconnecting`]. Every frame in and out passes the link's
+//! signing [`Guard`] ([`super::link_guard`]).
 
 use std::future::Future;
 use std::net::SocketAddr;
@@ -12,16 +13,18 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::Duration;
 
-use link::{Address, resolve};
+use link::resolve;
 use mavlink::dialects::common::MavMessage;
 use mavlink::error::MessageReadError;
 use mavlink::{AsyncMavlinkReader, MAVLinkMessageRaw, MavHeader, MavlinkReader, Message};
 use tokio::io::AsyncWriteExt;
-use tokio::net::{TcpListener, TcpStream, UdpSocket};
+use tokio::net::{TcpStream, UdpSocket};
 use tokio::sync::mpsc;
 use tracing::{info, warn};
 
 use super::io::LinkId;
+pub use super::link_bind::{Bound, bind};
+use super::link_guard::{Dropped, Guard, Note, Signer};
 use super::link_spec::LinkOptions;
 
 /// Frames queued for one link; beyond this, frames for a slow link are dropped.
@@ -60,6 +63,9 @@ pub enum Inbound {
         /// The frame as received (for the telemetry log).
         raw: Vec<u8>,
     },
+    /// What signing has to say to the ground stations: frames refused on a link (with
+    /// their count since the last report), a key set over a trusted link.
+    Signing(Note),
     /// A frame with a valid CRC whose payload did not decode (an enum value
     /// rust-mavlink does not know, such as a command number it lacks).
     Undecodable {
@@ -115,17 +121,45 @@ impl Ids {
     }
 }
 
-/// Decodes the frames of one datagram.
-pub fn datagram_frames(buf: &[u8], link: LinkId, out: &mut Vec<Inbound>) {
+/// Decodes the frames of one datagram that `admit` lets through (a link's
+/// [`Guard::admit`]), with the reports of those it drops.
+pub fn datagram_frames(
+    buf: &[u8],
+    link: LinkId,
+    mut admit: impl FnMut(&MAVLinkMessageRaw) -> Result<(), Option<Inbound>>,
+    out: &mut Vec<Inbound>,
+) {
     let mut r = MavlinkReader::new(buf);
     loop {
         match r.read_any_raw_message::<MavMessage>() {
-            Ok(frame) => out.push(decoded(link, &frame)),
+            Ok(frame) => match admit(&frame) {
+                Ok(()) => out.push(decoded(link, &frame)),
+                Err(report) => out.extend(report),
+            },
             // A frame the reader itself refuses is skipped; the stream goes on.
             Err(MessageReadError::Parse(_)) => {}
             Err(MessageReadError::Io(_)) => break,
         }
     }
+}
+
+/// Passes a frame through a link's guard: what it drops may bring a report for the
+/// core; a key change is applied in a task of its own, whose report follows.
+fn admit(
+    guard: &mut Guard,
+    frame: &MAVLinkMessageRaw,
+    core: &mpsc::Sender<Inbound>,
+) -> Result<(), Option<Inbound>> {
+    guard.admit(frame).map_err(|d| match d {
+        Dropped::Refused(note) => note.map(Inbound::Signing),
+        Dropped::KeyChange(change) => {
+            let core = core.clone();
+            tokio::spawn(async move {
+                let _ = core.send(Inbound::Signing(change.apply().await)).await;
+            });
+            None
+        }
+    })
 }
 
 /// Keeps a link open until the process ends: `open` until it succeeds (every `retry`),
@@ -154,59 +188,22 @@ where
     }
 }
 
-/// A ground-station link opened at start: its socket bound, its peer resolved.
-#[derive(Debug)]
-pub enum Bound {
-    /// `udpin:` (peer learned from the sender) or `udpout:`/`udpbcast:` (fixed peer).
-    Udp(UdpSocket, Option<SocketAddr>),
-    /// `tcpin:`: any number of clients.
-    TcpIn(TcpListener),
-    /// `tcpout:`: the server's address, resolved once at start and again at each
-    /// reconnection.
-    TcpOut(String),
-    /// `serial:DEVICE:BAUD`.
-    Serial(String, u32),
-}
-
-/// Binds (or resolves) a ground-station link at start, so that a busy port or a host
-/// that does not resolve stops the daemon with the link's name rather than leaving it
-/// unreachable. A serial device may be absent at start (it is reopened until it comes).
-pub async fn bind(addr: &Address) -> std::io::Result<Bound> {
-    Ok(match addr {
-        Address::UdpIn(a) => Bound::Udp(UdpSocket::bind(resolve(a)?).await?, None),
-        Address::UdpOut(a) => {
-            let peer = resolve(a)?;
-            let any: SocketAddr = if peer.is_ipv4() {
-                "0.0.0.0:0"
-            } else {
-                "[::]:0"
-            }
-            .parse()
-            .expect("literal");
-            let sock = UdpSocket::bind(any).await?;
-            // `udpbcast:` sends to a broadcast address.
-            sock.set_broadcast(true)?;
-            Bound::Udp(sock, Some(peer))
-        }
-        Address::TcpIn(a) => Bound::TcpIn(TcpListener::bind(resolve(a)?).await?),
-        Address::TcpOut(a) => {
-            resolve(a)?;
-            Bound::TcpOut(a.clone())
-        }
-        Address::Serial(dev, baud) => Bound::Serial(dev.clone(), *baud),
-    })
-}
-
 /// Serves a bound ground-station link until the process ends; `ready` receives the
 /// local address of a listening link (for `listening on ...`).
 pub async fn serve(
     bound: Bound,
     options: LinkOptions,
     ids: Ids,
+    signer: Signer,
     core: mpsc::Sender<Inbound>,
     ready: mpsc::UnboundedSender<String>,
 ) -> std::io::Result<()> {
-    let open = Open { ids, core, options };
+    let open = Open {
+        ids,
+        core,
+        options,
+        signer,
+    };
     match bound {
         Bound::Udp(sock, peer) => match peer {
             Some(peer) => udp_out(sock, peer, &open).await,
@@ -272,30 +269,40 @@ struct Open {
     ids: Ids,
     core: mpsc::Sender<Inbound>,
     options: LinkOptions,
+    signer: Signer,
 }
 
 impl Open {
-    /// Tells the core a link is up: its id and the queue of its frames, or `None`
-    /// when the core has gone.
-    async fn open(&self, name: String) -> Option<(LinkId, mpsc::Receiver<Vec<u8>>)> {
+    /// Tells the core a link is up: its id, the queue of the frames the core sends it
+    /// and its signing edge, or `None` when the core has gone.
+    pub(super) async fn open(
+        &self,
+        name: String,
+    ) -> Option<(LinkId, mpsc::Receiver<Vec<u8>>, Guard)> {
         let (tx, rx) = mpsc::channel::<Vec<u8>>(QUEUE);
         let link = self.ids.next();
         let options = self.options;
+        let guard = Guard::new(self.signer.clone(), options, link, name.clone());
         let opened = Inbound::Opened {
             link,
             tx,
             name,
             options,
         };
-        self.core.send(opened).await.ok().map(|()| (link, rx))
+        self.core
+            .send(opened)
+            .await
+            .ok()
+            .map(|()| (link, rx, guard))
     }
 }
 
 /// A `udpout:`/`udpbcast:` link: one peer, fixed.
 async fn udp_out(sock: UdpSocket, peer: SocketAddr, open: &Open) -> std::io::Result<()> {
-    let Some((link, mut rx)) = open.open(format!("udpout {peer}")).await else {
+    let Some((link, mut rx, mut guard)) = open.open(format!("udpout {peer}")).await else {
         return Ok(());
     };
+    let out = guard.writer();
     let mut buf = vec![0u8; 65_536];
     let mut events = Vec::new();
     loop {
@@ -307,7 +314,8 @@ async fn udp_out(sock: UdpSocket, peer: SocketAddr, open: &Open) -> std::io::Res
                     Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => continue,
                     Err(e) => return Err(e),
                 };
-                datagram_frames(&buf[..n], link, &mut events);
+                let pass = |f: &MAVLinkMessageRaw| admit(&mut guard, f, &open.core);
+                datagram_frames(&buf[..n], link, pass, &mut events);
                 for e in events.drain(..) {
                     if open.core.send(e).await.is_err() {
                         return Ok(());
@@ -316,7 +324,7 @@ async fn udp_out(sock: UdpSocket, peer: SocketAddr, open: &Open) -> std::io::Res
             }
             frame = rx.recv() => {
                 let Some(frame) = frame else { return Ok(()) };
-                let _ = sock.send_to(&frame, peer).await;
+                let _ = sock.send_to(&out.sign(frame), peer).await;
             }
         }
     }
@@ -325,13 +333,15 @@ async fn udp_out(sock: UdpSocket, peer: SocketAddr, open: &Open) -> std::io::Res
 /// A `udpin:` peer quiet this long is forgotten (its link closes).
 const PEER_TIMEOUT: Duration = Duration::from_secs(30);
 
-/// At most this many `udpin:` peers at once; a new sender beyond them is ignored (and
-/// logged, once) until one is forgotten.
+/// At most this many `udpin:` peers at once. Beyond them a new sender takes the place
+/// of one whose frames were never taken (all refused, e.g. unsigned where signing is
+/// required), else it is ignored (and logged, once) until one is forgotten.
 const MAX_PEERS: usize = 16;
 
 /// One sender of a `udpin:` link.
 struct UdpPeer {
     link: LinkId,
+    guard: Guard,
     heard: tokio::time::Instant,
     writer: tokio::task::JoinHandle<()>,
 }
@@ -358,28 +368,44 @@ async fn udp_in(sock: UdpSocket, open: &Open) -> std::io::Result<()> {
                 };
                 if !peers.contains_key(&from) {
                     if peers.len() >= MAX_PEERS {
+                        // A sender none of whose frames was ever taken (unsigned on a
+                        // link that requires signing, say) gives its place up.
+                        let idle = peers.iter().find(|(_, p)| !p.guard.admitted()).map(|(a, _)| *a);
+                        if let Some(a) = idle {
+                            let p = peers.remove(&a).expect("found above");
+                            p.writer.abort();
+                            info!("udpin {local}: {a} never heard, forgotten for {from}");
+                            if open.core.send(Inbound::Closed { link: p.link }).await.is_err() {
+                                return Ok(());
+                            }
+                        }
+                    }
+                    if peers.len() >= MAX_PEERS {
                         if !full {
                             warn!("udpin {local}: {MAX_PEERS} stations already, {from} ignored (said once)");
                             full = true;
                         }
                         continue;
                     }
-                    let Some((link, mut rx)) = open.open(format!("udpin {local} from {from}")).await
+                    let name = format!("udpin {local} from {from}");
+                    let Some((link, mut rx, guard)) = open.open(name.clone()).await
                     else {
                         return Ok(());
                     };
                     let s = sock.clone();
+                    let out = guard.writer();
                     let writer = tokio::spawn(async move {
                         while let Some(frame) = rx.recv().await {
-                            let _ = s.send_to(&frame, from).await;
+                            let _ = s.send_to(&out.sign(frame), from).await;
                         }
                     });
                     let heard = tokio::time::Instant::now();
-                    peers.insert(from, UdpPeer { link, heard, writer });
+                    peers.insert(from, UdpPeer { link, guard, heard, writer });
                 }
                 let peer = peers.get_mut(&from).expect("inserted above");
                 peer.heard = tokio::time::Instant::now();
-                datagram_frames(&buf[..n], peer.link, &mut events);
+                let pass = |f: &MAVLinkMessageRaw| admit(&mut peer.guard, f, &open.core);
+                datagram_frames(&buf[..n], peer.link, pass, &mut events);
                 for e in events.drain(..) {
                     if open.core.send(e).await.is_err() {
                         return Ok(());
@@ -411,13 +437,14 @@ where
     R: tokio::io::AsyncRead + Unpin,
     W: tokio::io::AsyncWrite + Unpin + Send + 'static,
 {
-    let Some((link, mut rx)) = open.open(name.clone()).await else {
+    let Some((link, mut rx, mut guard)) = open.open(name.clone()).await else {
         return;
     };
     let core = &open.core;
+    let out = guard.writer();
     let writer = tokio::spawn(async move {
         while let Some(frame) = rx.recv().await {
-            if w.write_all(&frame).await.is_err() {
+            if w.write_all(&out.sign(frame)).await.is_err() {
                 break;
             }
         }
@@ -425,7 +452,11 @@ where
     let mut reader = AsyncMavlinkReader::new(r);
     loop {
         let e = match reader.read_any_raw_message::<MavMessage>().await {
-            Ok(frame) => decoded(link, &frame),
+            Ok(frame) => match admit(&mut guard, &frame, core) {
+                Ok(()) => decoded(link, &frame),
+                Err(Some(report)) => report,
+                Err(None) => continue,
+            },
             Err(MessageReadError::Parse(_)) => continue,
             Err(MessageReadError::Io(e)) => {
                 if e.kind() != std::io::ErrorKind::UnexpectedEof {

@@ -23,7 +23,10 @@
 //! * [`telemetry`], [`params`], [`limits`], [`modes`], [`stats`], [`config`],
 //!   [`validation`], [`embedded`] (the default configuration, built in): the parts;
 //! * [`run`], [`links`], [`plant`], [`persist`], [`tlog`]: the I/O edge (tokio, sockets,
-//!   frames, files, the telemetry log, the loop's timing).
+//!   frames, files, the telemetry log, the loop's timing); [`realtime`]: the control
+//!   thread's clock when not in lockstep (absolute deadlines, `SCHED_FIFO`, `mlockall`).
+//!   [`link_guard`] signs and checks each link's frames by [`signing`]'s rules (pure);
+//!   [`signing_store`] keeps the key and the timestamps.
 
 pub mod battery;
 pub mod commands;
@@ -37,6 +40,8 @@ pub mod gcs;
 pub mod integrity;
 pub mod io;
 pub mod limits;
+pub mod link_bind;
+pub mod link_guard;
 pub mod link_spec;
 pub mod links;
 pub mod mission_state;
@@ -51,12 +56,15 @@ pub mod parameters;
 pub mod params;
 pub mod persist;
 pub mod plant;
+pub mod realtime;
 pub mod rtl;
 pub mod run;
 pub mod service_state;
 pub mod services;
 pub mod setpoint_check;
 pub mod setpoints;
+pub mod signing;
+pub mod signing_store;
 pub mod stats;
 pub mod step;
 pub mod streams;

@@ -62,17 +62,40 @@ pub fn params_file(dir: &Path) -> PathBuf {
 
 /// Writes `bytes` to `path` atomically.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    write_atomic_mode(path, bytes, 0o644)
+}
+
+/// Writes `bytes` to `path` atomically, readable by its owner only (mode 0600 from
+/// creation: the temporary file is never readable by others either).
+pub fn write_atomic_private(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    write_atomic_mode(path, bytes, 0o600)
+}
+
+fn write_atomic_mode(path: &Path, bytes: &[u8], mode: u32) -> std::io::Result<()> {
     let dir = path.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)?;
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(format!(".tmp{}", std::process::id()));
     let tmp = PathBuf::from(tmp);
     {
-        let mut f = std::fs::File::create(&tmp)?;
+        let mut open = std::fs::OpenOptions::new();
+        open.write(true).create(true).truncate(true);
+        #[cfg(unix)]
+        std::os::unix::fs::OpenOptionsExt::mode(&mut open, mode);
+        #[cfg(not(unix))]
+        let _ = mode;
+        let mut f = open.open(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
     }
     std::fs::rename(&tmp, path)?;
+    sync_dir(dir)
+}
+
+/// Flushes a directory's entries (a rename or a removal in it) to disk, where the
+/// platform and file system can (some refuse to open or flush a directory: the rename
+/// itself is atomic there all the same).
+pub fn sync_dir(dir: &Path) -> std::io::Result<()> {
     if let Ok(d) = std::fs::File::open(dir) {
         let _ = d.sync_all();
     }
@@ -109,7 +132,7 @@ pub fn load_mission(dir: &Path) -> Result<Option<Stored>, String> {
 
 /// Reads a JSON file: None when missing; a file that does not parse is moved aside
 /// (`NAME.json.corrupt`) and reported, never silently overwritten.
-fn load_json<T: DeserializeOwned>(path: &Path) -> Result<Option<T>, String> {
+pub fn load_json<T: DeserializeOwned>(path: &Path) -> Result<Option<T>, String> {
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),

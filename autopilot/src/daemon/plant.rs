@@ -117,6 +117,18 @@ impl PlantLink {
         }
     }
 
+    /// Takes the link out, leaving one that never connects in its place (not in
+    /// lockstep a task on the runtime reads the link while the control thread writes).
+    pub fn take(&mut self) -> PlantLink {
+        let (_, incoming) = mpsc::channel(1);
+        let idle = PlantLink {
+            connection: None,
+            incoming,
+            dropped: std::sync::Arc::new(Notify::new()),
+        };
+        std::mem::replace(self, idle)
+    }
+
     /// Writes one frame; a failure drops the connection (returns false).
     pub async fn write(&mut self, frame: &[u8]) -> bool {
         let Some(c) = self.connection.as_mut() else {

@@ -1,7 +1,9 @@
 //! The daemon's I/O edge: the core task owns the [`Autopilot`] and the plant link (so
 //! a measurement is answered without a hop between tasks), receives ground-station
 //! events from the link tasks, and routes what the core sends. [`run`] is one loop
-//! over the events, each handled by a small named handler of the task's state.
+//! over the events, each handled by a small named handler of the task's state. Not in
+//! lockstep the same state and handlers run on a real-time thread instead, stepped at
+//! absolute deadlines (`clocked`).
 
 use std::collections::HashMap;
 use std::future::Future;
@@ -16,14 +18,18 @@ use tracing::{info, warn};
 use super::config::DaemonConfig;
 use super::core::Autopilot;
 use super::io::{Dest, LinkId, Out};
+use super::link_guard::Signer;
 use super::link_spec::GcsLink;
 use super::links::{self, Ids, Inbound};
 use super::persist;
 use super::plant::{PlantEvent, PlantLink};
+use super::signing::Counters;
 use super::stats::LoopReport;
 use super::tlog::{Tlog, TlogLimits};
 use super::wire::outbound::Frame;
 use super::wire::{self, Convention, inbound, outbound, raw, station};
+
+mod clocked;
 
 /// How the daemon runs (command-line overrides of the configuration).
 #[derive(Debug, Clone)]
@@ -113,6 +119,8 @@ pub async fn run(
     for f in swept {
         info!("removed {}, left by an interrupted write", f.display());
     }
+    let signer = Signer::start(&opts.state_dir, cfg.file.mavlink.system_id)
+        .map_err(|e| anyhow::anyhow!("MAVLink signing: {e}"))?;
     let mut ap = Autopilot::new(&cfg, Duration::ZERO);
     ap.set_unix_epoch(unix_us());
     restore_params(&mut ap, &opts);
@@ -128,9 +136,10 @@ pub async fn run(
             .await
             .with_context(|| format!("GCS link {g}"))?;
         let (ids, gcs_tx, ready) = (ids.clone(), gcs_tx.clone(), ready.clone());
-        let name = g.clone();
+        let (name, signer) = (g.clone(), signer.clone());
         tokio::spawn(async move {
-            if let Err(e) = links::serve(bound, spec.options, ids, gcs_tx, ready).await {
+            let options = spec.options;
+            if let Err(e) = links::serve(bound, options, ids, signer, gcs_tx, ready).await {
                 warn!("GCS link {name}: {e}");
             }
         });
@@ -163,6 +172,11 @@ pub async fn run(
         last_step: None,
         dropped: 0,
     };
+    if !d.lockstep {
+        let realtime = cfg.file.realtime;
+        let d = clocked::run(d, gcs_rx, written_rx, shutdown, realtime).await?;
+        return stop(d, &opts, &signer).await;
+    }
     let mut plant_heartbeat = tokio::time::interval(Duration::from_secs(1));
     tokio::pin!(shutdown);
     info!(plant = %opts.plant, gcs = ?opts.gcs, "autopilot running");
@@ -184,7 +198,14 @@ pub async fn run(
         }
         d.after_event();
     }
-    d.finish(&opts)
+    stop(d, &opts, &signer).await
+}
+
+/// A clean stop: the signing timestamps saved, marked clean, then [`Daemon::finish`].
+async fn stop(d: Daemon, opts: &Options, signer: &Signer) -> anyhow::Result<LoopReport> {
+    signer.save(true).await;
+    let counters = signer.shared.lock().counters();
+    d.finish(opts, counters)
 }
 
 impl Daemon {
@@ -250,6 +271,7 @@ impl Daemon {
             Inbound::Closed { link } => {
                 self.gcs.remove(&link);
             }
+            Inbound::Signing(note) => self.ap.say(note.severity, note.text),
             Inbound::Frame {
                 link,
                 header,
@@ -334,9 +356,9 @@ impl Daemon {
         }
     }
 
-    /// Waits for the parameter writer, reports the loop's timing (and writes it to
-    /// `--stats`).
-    fn finish(mut self, opts: &Options) -> anyhow::Result<LoopReport> {
+    /// Waits for the parameter writer, reports the loop's timing (and writes it, with
+    /// the signing counters, to `--stats`).
+    fn finish(mut self, opts: &Options, signing: Counters) -> anyhow::Result<LoopReport> {
         drop(self.params_writer);
         if let Some(t) = &mut self.tlog {
             if let Err(e) = t.flush() {
@@ -344,9 +366,16 @@ impl Daemon {
             }
         }
         let report = self.ap.loop_report();
-        info!(?report, dropped = self.dropped, "autopilot stopping");
+        info!(
+            ?report,
+            ?signing,
+            dropped = self.dropped,
+            "autopilot stopping"
+        );
         if let Some(p) = &opts.stats {
-            let json = serde_json::to_string_pretty(&report)? + "\n";
+            let mut stats = serde_json::to_value(report)?;
+            stats["signing"] = serde_json::to_value(signing)?;
+            let json = serde_json::to_string_pretty(&stats)? + "\n";
             persist::write_atomic(p, json.as_bytes())?;
         }
         Ok(report)

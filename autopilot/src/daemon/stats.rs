@@ -1,6 +1,6 @@
-//! Loop timing measured by the daemon itself: control-period jitter and
-//! measurement-to-actuator latency, as fixed-bucket histograms (no allocation after
-//! start).
+//! Loop timing measured by the daemon itself: control-period jitter,
+//! measurement-to-actuator latency and, in real time, the lateness of each deadline and
+//! the deadlines missed, as fixed-bucket histograms (no allocation after start).
 
 use serde::Serialize;
 
@@ -84,15 +84,22 @@ pub struct Summary {
     pub max_us: f64,
 }
 
-/// Jitter and latency of the control loop.
+/// Jitter, latency and, in real time, deadlines of the control loop.
 #[derive(Debug, Clone, Default)]
 pub struct LoopStats {
     /// |actual control period - nominal| (us), wall clock.
     pub jitter: Histogram,
-    /// Measurement received to actuator command written (us), wall clock.
+    /// In lockstep: measurement received to actuator command written (us); in real
+    /// time: the deadline's wake-up to the actuator command written (us).
     pub latency: Histogram,
     /// Control steps.
     pub steps: u64,
+    /// Real time: wake-up minus deadline of each deadline served (us).
+    pub lateness: Histogram,
+    /// Real time: deadlines skipped because the loop woke a period late or more.
+    pub missed_deadlines: u64,
+    /// Real time: deadlines with no new measurement (no step, the plant holds).
+    pub without_measurement: u64,
 }
 
 /// What `--stats FILE` and the exit log report.
@@ -104,6 +111,12 @@ pub struct LoopReport {
     pub jitter: Summary,
     /// Latency.
     pub latency: Summary,
+    /// Lateness of the deadlines served (real time; count 0 in lockstep).
+    pub lateness: Summary,
+    /// Deadlines skipped (real time).
+    pub missed_deadlines: u64,
+    /// Deadlines with no new measurement (real time).
+    pub without_measurement: u64,
 }
 
 impl LoopStats {
@@ -113,6 +126,9 @@ impl LoopStats {
             steps: self.steps,
             jitter: self.jitter.summary(),
             latency: self.latency.summary(),
+            lateness: self.lateness.summary(),
+            missed_deadlines: self.missed_deadlines,
+            without_measurement: self.without_measurement,
         }
     }
 }

@@ -17,16 +17,42 @@ use super::core::Autopilot;
 use super::io::{Actuation, Measurement, Severity};
 use super::modes::FlightMode;
 
+/// Which clock makes a measurement a control step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Clock {
+    /// The measurement's own: every measurement in lockstep, otherwise the first one of
+    /// each control period of vehicle time (the ones in between update the observer).
+    Measurement,
+    /// The caller's real-time deadlines, not come yet: the observer only.
+    Between,
+    /// The caller's real-time deadline: this measurement, the newest, is a step.
+    Deadline,
+}
+
 impl Autopilot {
-    /// The fast path: a measurement from the plant. Returns the controls to send back
-    /// (every measurement in lockstep, every control period otherwise).
+    /// The fast path: a measurement from the plant, on the measurement clock
+    /// ([`Clock::Measurement`]). Returns the controls to send back (every measurement
+    /// in lockstep, every control period otherwise).
+    pub fn handle_measurement(&mut self, m: &Measurement, now: Duration) -> Option<Actuation> {
+        self.handle_measurement_on(m, now, Clock::Measurement)
+    }
+
+    /// A measurement from the plant, the control step decided by `clock`. At a
+    /// real-time deadline the measurements that came since the previous one go in with
+    /// [`Clock::Between`], in order, the newest with [`Clock::Deadline`]: the observer
+    /// uses every one, the law runs once. No allocation.
     ///
     /// The measurement goes through the gate (`control::gate`) first: a repeat is answered
     /// as before, one refused for its time changes nothing (the previous thrust is held),
     /// one refused for its value is replaced by the estimate's prediction. A position
     /// jump that persists shifts the estimate and holds where the vehicle is; refusals
     /// that last `NAV_TIMEOUT` lose navigation (thrusters off, disarmed, EMERGENCY).
-    pub fn handle_measurement(&mut self, m: &Measurement, now: Duration) -> Option<Actuation> {
+    pub fn handle_measurement_on(
+        &mut self,
+        m: &Measurement,
+        now: Duration,
+        clock: Clock,
+    ) -> Option<Actuation> {
         self.now = now;
         if self.failsafes.plant_heard() {
             self.restart_estimate();
@@ -64,7 +90,12 @@ impl Autopilot {
         };
         let dt = self.nav.arrived(t, dt, m.time_usec, now);
         let accepted = matches!(verdict, Verdict::Accept { .. });
-        if !self.nav.control_due(t, 1.0 / self.settings.control_rate_hz) {
+        let due = match clock {
+            Clock::Measurement => self.nav.control_due(t, 1.0 / self.settings.control_rate_hz),
+            Clock::Between => false,
+            Clock::Deadline => true,
+        };
+        if !due {
             self.nav.observe_held(&y, dt);
             self.nav
                 .track_convergence(t, &y, accepted, self.settings.arming.max_innovation);

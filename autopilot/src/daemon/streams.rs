@@ -138,6 +138,8 @@ impl Autopilot {
             ("JIT_P99", r.jitter.p99_us),
             ("LAT_P99", r.latency.p99_us),
             ("LAT_P50", r.latency.p50_us),
+            ("LATE_P99", r.lateness.p99_us),
+            ("MISSED", r.missed_deadlines as f64),
         ] {
             self.send(Dest::AllGcs, Out::Named { t_ms, name, value });
         }

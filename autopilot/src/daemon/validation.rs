@@ -77,6 +77,11 @@ impl AutopilotConfig {
             }
         }
         MIN_DEPTH.check(&mut p, MIN_DEPTH.field, self.limits.min_depth);
+        p.check(
+            self.realtime.priority <= 99,
+            "realtime.priority",
+            "SCHED_FIFO priorities are 1..=99 (0: SCHED_OTHER)",
+        );
         if let Err(e) = self.battery.check() {
             p.push("battery", e);
         }

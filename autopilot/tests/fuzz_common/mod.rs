@@ -245,7 +245,7 @@ impl Sim {
         deliver: &mut dyn FnMut(&GcsInput) -> bool,
     ) -> Result<Vec<Delivered>, TestCaseError> {
         let mut events = Vec::new();
-        links::datagram_frames(bytes, 1, &mut events);
+        links::datagram_frames(bytes, 1, |_| Ok(()), &mut events);
         let mut done = Vec::new();
         for e in events {
             let Inbound::Frame { header, msg, .. } = e else {
@@ -333,7 +333,7 @@ pub fn check_encodable(out: &Out) -> Result<(), TestCaseError> {
     for msg in outbound::encode(out) {
         let f = frame((SYS, COMP), 7, &msg);
         let mut events = Vec::new();
-        links::datagram_frames(&f, 0, &mut events);
+        links::datagram_frames(&f, 0, |_| Ok(()), &mut events);
         let back = match events.as_slice() {
             [Inbound::Frame { msg: back, .. }] => back,
             _ => {
