@@ -32,7 +32,7 @@ fn file(name: &str) -> Value {
 }
 
 /// Keys of `config/autopilot.toml` that are not tunables declared with a range, and why.
-const NOT_DECLARED: [(&str, &str); 6] = [
+const NOT_DECLARED: [(&str, &str); 7] = [
     ("mavlink.", "the MAVLink identity, fixed at start"),
     ("links.", "the links, opened at start"),
     ("vehicle.", "files, the scheme by name (CTRL_SCHEME)"),
@@ -42,6 +42,7 @@ const NOT_DECLARED: [(&str, &str); 6] = [
     ),
     ("fdi.settings", "a file"),
     ("realtime.", "the control thread, set up at start"),
+    ("control.allocation", "an algorithm by name, chosen at start"),
 ];
 
 /// Declared tunables of `config/autopilot.toml` without a parameter, and why.

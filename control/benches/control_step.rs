@@ -6,6 +6,7 @@
 use std::hint::black_box;
 use std::path::PathBuf;
 
+use control::alloc::{Allocator, Mode};
 use control::control_loop::{Detection, Manual};
 use control::fdi::{Detector, FdiConfig};
 use control::{ControlLoop, ControllersFile};
@@ -55,6 +56,24 @@ fn bench(c: &mut Criterion) {
                         .unwrap();
                     black_box(step.thrust)
                 })
+            });
+        }
+    }
+    // The allocation alone on the vectored frame: a wrench it can meet, and a turn
+    // while translating it cannot (120 N surge, 40 N m yaw), each mode.
+    let vectored = load_toml::<FrameConfig>(&config("frames/vectored6.toml"))
+        .unwrap()
+        .validate()
+        .unwrap();
+    for mode in [Mode::Redistributed, Mode::Prioritized] {
+        let mut a = Allocator::new(&vectored);
+        a.set_mode(mode);
+        for (what, tau) in [
+            ("met", Vector4::new(40.0, 10.0, -20.0, 5.0)),
+            ("saturated", Vector4::new(120.0, 0.0, 0.0, 40.0)),
+        ] {
+            group.bench_function(format!("allocation, {what}, {}", mode.name()), |b| {
+                b.iter(|| black_box(a.allocate(black_box(&tau)).thrust))
             });
         }
     }

@@ -13,6 +13,17 @@
 //! the free thrusters do not span every axis (e.g. both vertical thrusters saturated):
 //! that axis then gets what the frozen thrusters give, and the others are still
 //! allocated.
+//!
+//! When the thrusters cannot give the whole wrench, redistribution alone loses it
+//! wherever the clamps happen to fall: in a turn while translating, the path goes as
+//! readily as the heading. [`Mode::Prioritized`] (the default) gives it up in a fixed
+//! order instead, as PX4's desaturation gives up yaw first: depth `Z` first, then the
+//! horizontal force `[X, Y]` scaled as a whole (its direction kept, so the vehicle does
+//! not leave its line sideways), then the yaw moment `N`. Each level gets the largest
+//! share `s` in [0, 1] of its demand that the allocation can still meet exactly with
+//! the levels before it (a bisection over the redistributed allocation); a wrench that
+//! can be met whole is allocated exactly as [`Mode::Redistributed`] does, so a frame
+//! that never saturates (the paper's) flies the same either way.
 
 use model::{DOF, Effectiveness, Frame, Matrix4, THRUSTERS, Vector4, Vector6};
 
@@ -23,9 +34,48 @@ pub struct Allocation {
     pub thrust: Vector6,
     /// Body wrench achieved, `B f` (N, N m).
     pub achieved: Vector4,
-    /// Bit k set when thruster k was at a limit.
+    /// Bit k set when thruster k was at a limit, or would have been under the whole
+    /// wrench asked for (a share bounded by it leaves it just inside).
     pub saturated: u8,
 }
+
+/// How a wrench the thrusters cannot give is cut down (`prioritized` or
+/// `redistributed` in configuration files).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Redistribution only: what cannot be given is lost where the clamps fall.
+    Redistributed,
+    /// Axis priorities: depth, then the horizontal force (direction kept), then yaw.
+    #[default]
+    Prioritized,
+}
+
+impl Mode {
+    /// The name in configuration files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Redistributed => "redistributed",
+            Mode::Prioritized => "prioritized",
+        }
+    }
+}
+
+impl std::str::FromStr for Mode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "redistributed" => Ok(Mode::Redistributed),
+            "prioritized" => Ok(Mode::Prioritized),
+            _ => Err(format!(
+                "allocation {s:?}: expected prioritized or redistributed"
+            )),
+        }
+    }
+}
+
+/// Bisection steps of a priority level's share: its demand is met to 2^-10 (0.1 %).
+const SHARE_STEPS: usize = 10;
 
 /// Weighted pseudo-inverse allocator with saturation redistribution.
 #[derive(Debug, Clone)]
@@ -44,6 +94,8 @@ pub struct Allocator {
     min_thrust: Vector6,
     /// Each thruster's largest forward thrust (N).
     max_thrust: Vector6,
+    /// What is given up first when the thrusters cannot give everything.
+    mode: Mode,
 }
 
 impl Allocator {
@@ -56,7 +108,18 @@ impl Allocator {
             inverse_weight: Vector6::repeat(1.0),
             min_thrust: -frame.max_reverse,
             max_thrust: frame.max_forward,
+            mode: Mode::default(),
         }
+    }
+
+    /// Chooses how a wrench beyond the thrusters is cut down.
+    pub fn set_mode(&mut self, mode: Mode) {
+        self.mode = mode;
+    }
+
+    /// How a wrench beyond the thrusters is cut down.
+    pub fn mode(&self) -> Mode {
+        self.mode
     }
 
     /// Allocates with thruster `k` delivering `e[k]` of its thrust (0..1, from fault
@@ -105,9 +168,65 @@ impl Allocator {
         }
     }
 
-    /// Allocates the body wrench `tau` (N, N m).
+    /// Allocates the body wrench `tau` (N, N m): exactly when the thrusters can give
+    /// it, else cut down by the [`Mode`].
     #[inline]
     pub fn allocate(&self, tau: &Vector4) -> Allocation {
+        let whole = self.redistribute(tau);
+        if self.mode == Mode::Redistributed || meets(&whole, tau) {
+            return whole;
+        }
+        let levels = [
+            Vector4::new(0.0, 0.0, tau[2], 0.0),
+            Vector4::new(tau[0], tau[1], 0.0, 0.0),
+            Vector4::new(0.0, 0.0, 0.0, tau[3]),
+        ];
+        let mut given = Vector4::zeros();
+        let mut best = self.redistribute(&given);
+        for level in &levels {
+            if level.iter().all(|v| *v == 0.0) {
+                continue;
+            }
+            let full = self.redistribute(&(given + level));
+            if meets(&full, &(given + level)) {
+                given += level;
+                best = full;
+                continue;
+            }
+            // Redistribution often finds the largest share itself (one axis, or a
+            // force whose clamps keep its direction): take it when it keeps what the
+            // levels before gave and gives this level a share of its own demand.
+            if let Some(share) = share_of(&full.achieved, &given, level) {
+                given += level * share;
+                best = full;
+                continue;
+            }
+            // Otherwise the largest share still met exactly, by bisection (share 0 is:
+            // it is what the levels before gave).
+            let (mut lo, mut hi) = (0.0, 1.0);
+            for _ in 0..SHARE_STEPS {
+                let mid = 0.5 * (lo + hi);
+                let want = given + level * mid;
+                let a = self.redistribute(&want);
+                if meets(&a, &want) {
+                    (lo, best) = (mid, a);
+                } else {
+                    hi = mid;
+                }
+            }
+            given += level * lo;
+        }
+        // Saturation is reported as the whole wrench's allocation saw it: a thruster
+        // that bounds the share is at its limit, or the demand would put it there.
+        Allocation {
+            saturated: best.saturated | whole.saturated,
+            ..best
+        }
+    }
+
+    /// The redistributed pseudo-inverse: clamp, freeze, allocate the rest again.
+    #[inline]
+    fn redistribute(&self, tau: &Vector4) -> Allocation {
         let mut free = self.inverse_weight;
         let mut fixed = Vector6::zeros();
         let mut f = Vector6::zeros();
@@ -150,4 +269,21 @@ impl Allocator {
             saturated,
         }
     }
+}
+
+/// The share `s` in [0, 1] of `level` that `achieved` gives on top of `given`, when
+/// `achieved` is exactly `given + s level`; None otherwise.
+#[inline]
+fn share_of(achieved: &Vector4, given: &Vector4, level: &Vector4) -> Option<f64> {
+    let extra = achieved - given;
+    let share = extra.dot(level) / level.norm_squared();
+    let tol = 1e-6 * (1.0 + given.amax() + level.amax());
+    ((0.0..=1.0).contains(&share) && (extra - level * share).amax() <= tol).then_some(share)
+}
+
+/// Whether `a` achieves `tau` (to 1e-6 of its size, plus 1 uN).
+#[inline]
+fn meets(a: &Allocation, tau: &Vector4) -> bool {
+    let tol = 1e-6 * (1.0 + tau.amax());
+    (a.achieved - tau).amax() <= tol
 }

@@ -110,6 +110,12 @@ impl ControlLoop {
         &self.allocator
     }
 
+    /// Chooses what the allocation gives up first when the thrusters cannot give the
+    /// whole wrench ([`crate::alloc::Mode`]; axis priorities by default).
+    pub fn set_allocation_mode(&mut self, mode: crate::alloc::Mode) {
+        self.allocator.set_mode(mode);
+    }
+
     /// The fault detector, when the loop has one.
     pub fn detector(&self) -> Option<&Detector> {
         self.detector.as_ref()

@@ -54,6 +54,12 @@ pub struct Controller {
     law: Law,
     /// Earth-frame force applied since the last step (N, N m).
     applied: Vector4,
+    /// Earth-frame force the last step commanded (N, N m).
+    commanded: Vector4,
+    /// Per axis, the sign of commanded minus achieved force where the thrusters could
+    /// not give the last command (0 where they could): the laws do not integrate
+    /// further into a limit ([`crate::smc`]'s anti-windup).
+    limited: Vector4,
     /// Yaw used to rotate the last output to the body frame (rad).
     psi_out: f64,
 }
@@ -75,6 +81,8 @@ impl Controller {
             observer: Observer::new(vehicle, spec.observer),
             law,
             applied: Vector4::zeros(),
+            commanded: Vector4::zeros(),
+            limited: Vector4::zeros(),
             psi_out: 0.0,
         }
     }
@@ -103,6 +111,7 @@ impl Controller {
             Law::SuperTwisting(s) => s.reset(),
         }
         self.applied = Vector4::zeros();
+        self.limited = Vector4::zeros();
     }
 
     /// Restarts the law (filters, integrals, adaptive gains) but keeps the estimate:
@@ -189,7 +198,7 @@ impl Controller {
                 (self.vehicle.earth_force_of_accel(psi_hat, &u), d.rho())
             }
             Law::SuperTwisting(s) => {
-                let u = s.accel(&e1, r, &est, &f_hat, dt);
+                let u = s.accel(&e1, r, &est, &f_hat, dt, &self.limited);
                 (
                     self.vehicle.earth_force_of_accel(psi_hat, &u),
                     Vector4::zeros(),
@@ -200,6 +209,8 @@ impl Controller {
         self.psi_out = y[3];
         // Until the caller reports what was achieved, assume the command was.
         self.applied = force;
+        self.commanded = force;
+        self.limited = Vector4::zeros();
         Ok(Output {
             force,
             body: earth_to_body(self.psi_out, &force),
@@ -213,6 +224,20 @@ impl Controller {
     #[inline]
     pub fn applied(&mut self, body: &Vector4) {
         self.applied = body_to_earth(self.psi_out, body);
+        for i in 0..4 {
+            let short = self.commanded[i] - self.applied[i];
+            self.limited[i] = if short.abs() > 1e-6 * (1.0 + self.commanded[i].abs()) {
+                short.signum()
+            } else {
+                0.0
+            };
+        }
+    }
+
+    /// Per axis, the sign of commanded minus achieved force of the last step where the
+    /// thrusters could not give it, else 0.
+    pub fn limited(&self) -> &Vector4 {
+        &self.limited
     }
 }
 

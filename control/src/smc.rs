@@ -27,6 +27,14 @@
 //! gamma = 2), the same rate as the other branch. eta only acts while k2 sits at its
 //! floor k_m = 0.1, where it pushes k2 back above k_m within one step; any eta of that
 //! order gives the same results.
+//!
+//! # Anti-windup
+//! Both laws integrate: `v` and, in ASTSMC, `k2`. Where the thrusters could not give the
+//! last command on an axis (`limited`, the sign of commanded minus achieved force, from
+//! the allocation), `v` does not integrate in the direction that would push that axis
+//! further into the limit, and `k2` does not grow (conditional integration): what
+//! saturation took away is not integrated, so the law does not overshoot once the
+//! thrusters can follow again. Without saturation (the paper's frame) nothing changes.
 
 use guidance::Reference;
 use model::Vector4;
@@ -152,6 +160,7 @@ impl SuperTwisting {
         est: &Estimate,
         f_hat: &Vector4,
         h: f64,
+        limited: &Vector4,
     ) -> Vector4 {
         let vel_err = est.vel - r.vel;
         let s = vel_err + self.k1.component_mul(e1);
@@ -161,13 +170,18 @@ impl SuperTwisting {
         }
         let a = -self.k1.component_mul(&vel_err) - e1 + r.acc - tau_st;
         for i in 0..4 {
-            self.v[i] += h * self.k3[i] * sgn(s[i]);
+            // `v` enters the command with a minus sign: its step pushes axis i by
+            // -sgn(s); not while that is further into the axis's limit.
+            if limited[i] == 0.0 || -sgn(s[i]) != limited[i] {
+                self.v[i] += h * self.k3[i] * sgn(s[i]);
+            }
             if let Some(ad) = &self.adapt {
                 let rate = if self.k2[i] > ad.k_min {
                     ad.omega * (0.5 * ad.gamma).sqrt() * sgn(s[i].abs() - ad.mu)
                 } else {
                     ad.eta
                 };
+                let rate = if limited[i] != 0.0 { rate.min(0.0) } else { rate };
                 self.k2[i] = (self.k2[i] + h * rate).max(0.0);
                 self.k3[i] = ad.k3(self.k2[i]);
             }
@@ -207,10 +221,10 @@ mod tests {
         let h = 1e-3;
         let tau_st = -3.0 * 0.05f64.sqrt();
         let a = 0.15 - 0.1 + 0.01 - tau_st;
-        let u = st.accel(&e1, &r, &est, &f_hat, h);
+        let u = st.accel(&e1, &r, &est, &f_hat, h, &Vector4::zeros());
         assert!((u[0] - (a + 0.1)).abs() < 1e-12, "{u}");
         // The integral took one step of K3 sgn(s) h = -0.01.
-        let u2 = st.accel(&e1, &r, &est, &f_hat, h);
+        let u2 = st.accel(&e1, &r, &est, &f_hat, h, &Vector4::zeros());
         assert!((u2[0] - (u[0] + 0.01)).abs() < 1e-12);
         // Channel y: s = -0.3 alone: tau_ST = -3 sqrt(0.3), a = 0.3 + 3 sqrt(0.3).
         assert!((u[1] - (0.3 + 3.0 * 0.3f64.sqrt())).abs() < 1e-12);
@@ -237,7 +251,7 @@ mod tests {
         let (e1, r, est, f_hat) = inputs();
         let h = 1e-3;
         let mut st = SuperTwisting::adaptive(Vector4::repeat(1.8), 5.0, adaptation());
-        st.accel(&e1, &r, &est, &f_hat, h);
+        st.accel(&e1, &r, &est, &f_hat, h, &Vector4::zeros());
         let k2 = st.k2();
         // x: s = -0.15 + 0.18 = 0.03 < mu: falls. y: s = -0.54, outside: rises.
         assert!((k2[0] - (5.0 - 5.0 * h)).abs() < 1e-12);
@@ -246,7 +260,26 @@ mod tests {
         // The integral used k3(0) = 15: v_y = 15 h sgn(-0.54).
         assert!((st.v[1] + 15.0 * h).abs() < 1e-12);
         let mut floor = SuperTwisting::adaptive(Vector4::repeat(1.8), 0.1, adaptation());
-        floor.accel(&e1, &r, &est, &f_hat, h);
+        floor.accel(&e1, &r, &est, &f_hat, h, &Vector4::zeros());
         assert!((floor.k2()[0] - (0.1 + 5.0 * h)).abs() < 1e-12);
+    }
+
+    /// Anti-windup: on an axis the thrusters could not follow, `v` does not integrate
+    /// further into the limit (it still may out of it) and `k2` does not grow.
+    #[test]
+    fn saturation_is_not_integrated() {
+        let (e1, r, est, f_hat) = inputs();
+        let h = 1e-3;
+        // y: s = -0.54, so v_y steps by -k3 h and pushes the command up (+). Limited
+        // upwards (+1): frozen; limited downwards (-1): it goes on.
+        let mut up = SuperTwisting::adaptive(Vector4::repeat(1.8), 5.0, adaptation());
+        up.accel(&e1, &r, &est, &f_hat, h, &Vector4::new(0.0, 1.0, 0.0, 0.0));
+        assert_eq!(up.v[1], 0.0);
+        assert_eq!(up.k2()[1], 5.0, "k2 does not grow while limited");
+        let mut down = SuperTwisting::adaptive(Vector4::repeat(1.8), 5.0, adaptation());
+        down.accel(&e1, &r, &est, &f_hat, h, &Vector4::new(0.0, -1.0, 0.0, 0.0));
+        assert!((down.v[1] + 15.0 * h).abs() < 1e-12);
+        // x (inside the boundary layer) may still fall while limited.
+        assert!(up.k2()[0] < 5.0);
     }
 }

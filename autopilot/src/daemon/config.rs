@@ -65,6 +65,11 @@ pub struct ControlSection {
     /// is answered.
     #[serde(default = "default_rate")]
     pub rate_hz: f64,
+    /// What the allocation gives up when the thrusters cannot give the whole wrench:
+    /// `prioritized` (depth, then the horizontal force with its direction kept, then
+    /// heading; the default) or `redistributed` (clamp and reallocate only).
+    #[serde(default)]
+    pub allocation: control::alloc::Mode,
 }
 
 /// `[reference]`: shaping of setpoint steps (see `guidance::shaper`).

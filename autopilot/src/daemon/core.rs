@@ -101,12 +101,13 @@ impl Autopilot {
             enabled: settings.fdi.enabled,
             reallocate: settings.fdi.reallocate,
         };
-        let control = ControlLoop::new(
+        let mut control = ControlLoop::new(
             &settings.active_spec(),
             cfg.vehicle,
             &cfg.frame,
             Some((cfg.fdi, detection)),
         );
+        control.set_allocation_mode(cfg.file.control.allocation);
         let mut ap = Autopilot {
             system_id: cfg.file.mavlink.system_id,
             nav: Navigation::new(
