@@ -42,7 +42,10 @@ const NOT_DECLARED: [(&str, &str); 7] = [
     ),
     ("fdi.settings", "a file"),
     ("realtime.", "the control thread, set up at start"),
-    ("control.allocation", "an algorithm by name, chosen at start"),
+    (
+        "control.allocation",
+        "an algorithm by name, chosen at start",
+    ),
 ];
 
 /// Declared tunables of `config/autopilot.toml` without a parameter, and why.

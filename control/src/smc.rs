@@ -181,7 +181,11 @@ impl SuperTwisting {
                 } else {
                     ad.eta
                 };
-                let rate = if limited[i] != 0.0 { rate.min(0.0) } else { rate };
+                let rate = if limited[i] != 0.0 {
+                    rate.min(0.0)
+                } else {
+                    rate
+                };
                 self.k2[i] = (self.k2[i] + h * rate).max(0.0);
                 self.k3[i] = ad.k3(self.k2[i]);
             }

@@ -32,11 +32,19 @@ fn a_turn_while_translating_gives_up_heading_not_the_path() {
     let p = allocator(Mode::Prioritized).allocate(&tau);
     assert!((p.achieved[0] - 120.0).abs() < 1e-6, "{}", p.achieved);
     assert!(p.achieved[1].abs() < 1e-6 && p.achieved[2].abs() < 1e-6);
-    assert!(p.achieved[3] > 0.0 && p.achieved[3] < 40.0, "{}", p.achieved);
+    assert!(
+        p.achieved[3] > 0.0 && p.achieved[3] < 40.0,
+        "{}",
+        p.achieved
+    );
     assert_ne!(p.saturated, 0);
     let r = allocator(Mode::Redistributed).allocate(&tau);
     let lost = |a: &Vector4| (a[0] - 120.0).abs() + a[1].abs();
-    assert!(lost(&r.achieved) > 1.0, "redistribution keeps the path: {}", r.achieved);
+    assert!(
+        lost(&r.achieved) > 1.0,
+        "redistribution keeps the path: {}",
+        r.achieved
+    );
     assert!(lost(&p.achieved) < 1e-5);
 }
 
