@@ -216,7 +216,7 @@ fn plant_loss_disarms_and_reports_emergency() {
 }
 
 #[test]
-fn guided_stale_stream_holds_and_bad_setpoints_are_refused() {
+fn guided_position_targets_persist_velocity_streams_go_stale_bad_ones_are_refused() {
     let mut r = Rig::new("dive.toml");
     r.run(1.5);
     r.arm();
@@ -225,7 +225,7 @@ fn guided_stale_stream_holds_and_bad_setpoints_are_refused() {
         pos: [true; 3],
         ..Default::default()
     };
-    r.setpoint([1.0, 0.0, 1.0], 0.0, used);
+    let start = r.ap.debug_reference().pos;
     r.outs.clear();
     r.setpoint([f64::NAN, 0.0, 1.0], 0.0, used);
     assert!(
@@ -233,10 +233,49 @@ fn guided_stale_stream_holds_and_bad_setpoints_are_refused() {
         "{:?}",
         r.texts()
     );
-    // A NaN in a field the mask ignores is fine.
+    // A NaN in a field the mask ignores is fine. One position target, flown along the
+    // straight line and held long after SP_TIMEOUT: no stream needed.
     r.outs.clear();
-    r.setpoint([1.0, 0.0, 1.0], f64::NAN, used);
-    assert!(r.texts().is_empty(), "{:?}", r.texts());
+    let goal = [3.0, -4.0, 1.0];
+    r.setpoint(goal, f64::NAN, used);
+    let mut worst = 0.0f64;
+    for _ in 0..300 {
+        r.run(0.1);
+        let p = r.ap.debug_reference().pos;
+        let d = [p[0] - start[0], p[1] - start[1], p[2] - start[2]];
+        let g = [goal[0] - start[0], goal[1] - start[1], goal[2] - start[2]];
+        let k =
+            (d[0] * g[0] + d[1] * g[1] + d[2] * g[2]) / (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+        let off = (0..3)
+            .map(|i| (d[i] - k * g[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        worst = worst.max(off);
+    }
+    assert!(
+        !r.texts().iter().any(|t| t.contains("stale")),
+        "{:?}",
+        r.texts()
+    );
+    let p = r.ap.debug_reference().pos;
+    assert!((0..3).all(|i| (p[i] - goal[i]).abs() < 1e-3), "{p:?}");
+    // On the line but for the motion the reference had when the target came (the
+    // shaper's offset takes it out within its bandwidth).
+    assert!(worst < 0.02, "the reference stays on the line: {worst}");
+    // A velocity stream goes stale after SP_TIMEOUT and is held there.
+    r.outs.clear();
+    r.gcs(GcsInput::Setpoint(Setpoint {
+        local_ned: true,
+        used: SetpointUse {
+            vel: [true, false, false],
+            ..Default::default()
+        },
+        pos: [0.0; 3],
+        vel: [0.2, 0.0, 0.0],
+        acc: [0.0; 3],
+        yaw: 0.0,
+        yaw_rate: 0.0,
+    }));
     r.run(1.5);
     assert!(
         r.texts().iter().any(|t| t.contains("stale")),
@@ -244,6 +283,7 @@ fn guided_stale_stream_holds_and_bad_setpoints_are_refused() {
         r.texts()
     );
     let target = r.ap.debug_reference();
+    assert!(target.pos[0] > goal[0] + 0.05, "the velocity moved it");
     r.run(5.0);
     assert!(
         (r.ap.debug_reference().pos - target.pos).norm() < 0.2,

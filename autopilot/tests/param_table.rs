@@ -36,16 +36,10 @@ const NOT_DECLARED: [(&str, &str); 7] = [
     ("mavlink.", "the MAVLink identity, fixed at start"),
     ("links.", "the links, opened at start"),
     ("vehicle.", "files, the scheme by name (CTRL_SCHEME)"),
-    (
-        "telemetry.",
-        "stream rates: SET_MESSAGE_INTERVAL, bounds in daemon::telemetry",
-    ),
+    ("telemetry.", "stream rates: SET_MESSAGE_INTERVAL's bounds"),
     ("fdi.settings", "a file"),
     ("realtime.", "the control thread, set up at start"),
-    (
-        "control.allocation",
-        "an algorithm by name, chosen at start",
-    ),
+    ("control.allocation", "an algorithm, set at start"),
 ];
 
 /// Declared tunables of `config/autopilot.toml` without a parameter, and why.

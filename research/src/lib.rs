@@ -6,10 +6,12 @@
 //!   `plant_sim::Plant`;
 //! * [`paper`]: Section 5, tables, JSON, CSV and figures (binary `paper`);
 //! * [`campaign`]: Monte Carlo runs with thruster faults (binary `faults`);
+//! * [`missions`]: random missions through the daemon's core (binary `missions`);
 //! * [`pool`]: the runs spread over threads;
 //! * [`progress`]: the progress bars of the long phases (stderr, a terminal only).
 
 pub mod campaign;
+pub mod missions;
 pub mod paper;
 pub mod pool;
 pub mod progress;
@@ -37,6 +39,14 @@ pub enum Error {
         path: String,
         /// Cause.
         source: std::io::Error,
+    },
+    /// A configuration variant is unreadable or invalid.
+    #[error("variant {name}: {message}")]
+    Variant {
+        /// The variant (or the argument naming it).
+        name: String,
+        /// Why.
+        message: String,
     },
     /// Drawing a figure failed.
     #[error("figure {path}: {message}")]

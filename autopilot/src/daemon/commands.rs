@@ -123,8 +123,28 @@ pub enum Command {
         /// m/s; -1 = no change.
         speed: f64,
     },
-    /// MAV_CMD_NAV_LAND: surface.
+    /// MAV_CMD_NAV_LAND: surface (mode SURFACE, as ArduSub; its place is not used).
     Land,
+    /// MAV_CMD_NAV_LOITER_UNLIM: hold position (mode POSHOLD, as ArduSub; its place
+    /// is not used).
+    LoiterUnlim,
+    /// MAV_CMD_DO_REPOSITION: GUIDED's target becomes a place, as ArduSub takes it
+    /// (param1 speed and param4 yaw are not used: ArduSub's and ArduCopter's handlers
+    /// pass neither on).
+    Reposition {
+        /// param2 has MAV_DO_REPOSITION_FLAGS_CHANGE_MODE: switch to GUIDED first.
+        change_mode: bool,
+        /// The MAV_FRAME number when it is not one the daemon reads (COMMAND_INT's
+        /// frame; a COMMAND_LONG's is MAV_FRAME_GLOBAL_RELATIVE_ALT, as ArduPilot
+        /// converts it).
+        unsupported_frame: Option<u8>,
+        /// Latitude (deg; param5, or COMMAND_INT's x exactly).
+        lat: f64,
+        /// Longitude (deg; param6, or COMMAND_INT's y exactly).
+        lon: f64,
+        /// Altitude (m; param7), negative below the surface.
+        alt: f64,
+    },
     /// MAV_CMD_NAV_RETURN_TO_LAUNCH: mode RTL, as ArduPilot takes it (no parameters).
     ReturnToLaunch,
     /// MAV_CMD_MISSION_START: AUTO from item `first` (param1; 0 = the current item).

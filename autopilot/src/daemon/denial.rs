@@ -127,6 +127,32 @@ pub enum Denial {
     /// A command parameter that does not decode.
     #[error("{0}")]
     BadParam(BadParam),
+    /// MAV_CMD_DO_REPOSITION outside GUIDED without the flag that switches to it.
+    #[error("not in GUIDED, and param2 does not set MAV_DO_REPOSITION_FLAGS_CHANGE_MODE (1)")]
+    RepositionNotGuided,
+    /// A global target in a frame the daemon does not read.
+    #[error(
+        "frame {0} is not read: MAV_FRAME_GLOBAL, GLOBAL_RELATIVE_ALT or their _INT forms (altitude negative below the surface)"
+    )]
+    UnsupportedFrame(u8),
+    /// A global target without an origin to place it about.
+    #[error("no origin to place the target about: set one with SET_GPS_GLOBAL_ORIGIN")]
+    NoOriginForTarget,
+    /// A global target at latitude and longitude 0, 0 (ArduPilot's "no place").
+    #[error("latitude and longitude 0, 0: no place given")]
+    NoPlace,
+    /// A target sent disarmed (arming restarts the reference and forgets it).
+    #[error("disarmed: arm first (arming restarts the reference)")]
+    NotArmed,
+    /// A guided item (MISSION_ITEM with current 2) outside GUIDED.
+    #[error("not in GUIDED (a guided item is GUIDED's target, as ArduSub takes it)")]
+    GuidedItemNotGuided,
+    /// A guided item that is not a waypoint.
+    #[error("command {0} is not NAV_WAYPOINT (16)")]
+    GuidedItemCommand(u16),
+    /// A target beyond the limits (setpoint_check's reason).
+    #[error("{0}")]
+    Target(String),
 }
 
 /// Names PX4's encoding when a custom mode looks like it (main mode in bits 16-23, sub

@@ -50,6 +50,8 @@ impl Autopilot {
                 self.ack(link, source, ack, result);
             }
             GcsInput::Setpoint(sp) => self.handle_setpoint(&sp),
+            GcsInput::GlobalSetpoint(g) => self.handle_global_setpoint(&g),
+            GcsInput::GuidedItem(item) => self.guided_item(link, source, &item),
             GcsInput::Sticks(s) => self.guidance.sticks(s, now),
             GcsInput::ParamRequestList => self.param_request_list(link, now),
             GcsInput::ParamRequestRead { id, index } => {
@@ -146,6 +148,21 @@ impl Autopilot {
             Command::Land => {
                 let r = self.set_mode(FlightMode::Surface.custom_mode());
                 self.deny_with_reason("Surfacing", r)
+            }
+            Command::LoiterUnlim => {
+                let r = self.set_mode(FlightMode::PosHold.custom_mode());
+                self.deny_with_reason("Loiter", r)
+            }
+            Command::Reposition {
+                change_mode,
+                unsupported_frame,
+                lat,
+                lon,
+                alt,
+            } => {
+                let place = Global { lat, lon, alt };
+                let r = self.reposition(change_mode, unsupported_frame, place);
+                self.deny_with_reason("DO_REPOSITION", r)
             }
             Command::ReturnToLaunch => {
                 let r = self.set_mode(FlightMode::Rtl.custom_mode());

@@ -12,6 +12,7 @@ pub use super::battery::BatteryReading;
 use super::commands::{AckResult, CommandId, CommandRequest};
 use super::modes::FlightMode;
 use super::params::{ParamErrorCode, ParamType};
+pub use super::setpoint_input::{GlobalSetpoint, Setpoint, SetpointUse};
 
 /// Identifies a ground-station link (assigned by the I/O layer).
 pub type LinkId = u32;
@@ -58,53 +59,6 @@ pub struct Actuation {
     pub lockstep: bool,
 }
 
-/// Which setpoint fields are used (the inverse of the type_mask's ignore bits).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct SetpointUse {
-    /// x, y, z position.
-    pub pos: [bool; 3],
-    /// x, y, z velocity.
-    pub vel: [bool; 3],
-    /// x, y, z acceleration.
-    pub acc: [bool; 3],
-    /// Yaw angle.
-    pub yaw: bool,
-    /// Yaw rate.
-    pub yaw_rate: bool,
-}
-
-/// SET_POSITION_TARGET_LOCAL_NED, decoded.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Setpoint {
-    /// The frame is MAV_FRAME_LOCAL_NED (the only one supported).
-    pub local_ned: bool,
-    /// Fields in use.
-    pub used: SetpointUse,
-    /// Position (m).
-    pub pos: [f64; 3],
-    /// Velocity (m/s).
-    pub vel: [f64; 3],
-    /// Acceleration (m/s^2).
-    pub acc: [f64; 3],
-    /// Yaw (rad).
-    pub yaw: f64,
-    /// Yaw rate (rad/s).
-    pub yaw_rate: f64,
-}
-
-impl Setpoint {
-    /// True when a field the mask enables is NaN or infinite.
-    pub fn has_non_finite(&self) -> bool {
-        let u = &self.used;
-        (0..3).any(|i| {
-            (u.pos[i] && !self.pos[i].is_finite())
-                || (u.vel[i] && !self.vel[i].is_finite())
-                || (u.acc[i] && !self.acc[i].is_finite())
-        }) || (u.yaw && !self.yaw.is_finite())
-            || (u.yaw_rate && !self.yaw_rate.is_finite())
-    }
-}
-
 /// MANUAL_CONTROL, normalized: surge, sway, heave (positive down), yaw in [-1, 1];
 /// `None` for an axis marked invalid (INT16_MAX). A message with an axis outside its
 /// range (x, y, r -1000..1000, z 0..1000) decodes as [`GcsInput::Malformed`].
@@ -141,6 +95,8 @@ pub enum GcsInput {
     },
     /// SET_POSITION_TARGET_LOCAL_NED.
     Setpoint(Setpoint),
+    /// SET_POSITION_TARGET_GLOBAL_INT.
+    GlobalSetpoint(GlobalSetpoint),
     /// MANUAL_CONTROL.
     Sticks(Sticks),
     /// PARAM_REQUEST_LIST.
@@ -161,6 +117,9 @@ pub enum GcsInput {
     },
     /// A mission-protocol message (upload, download, clear).
     Mission(mission::protocol::In),
+    /// MISSION_ITEM(_INT) with `current` 2: ArduPilot's guided item, a place for
+    /// GUIDED (not part of any upload).
+    GuidedItem(mission::Item),
     /// MISSION_SET_CURRENT.
     MissionSetCurrent {
         /// Item.

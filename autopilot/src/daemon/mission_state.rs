@@ -404,6 +404,14 @@ impl Missions {
         self.exec.as_mut()?.step(t, est)
     }
 
+    /// MAV_CMD_DO_CHANGE_SPEED in AUTO: the mission's horizontal speed (m/s), or its
+    /// vertical one with `vertical`, from the leg in progress on.
+    pub(super) fn set_speed(&mut self, speed: f64, vertical: bool) {
+        if let Some(e) = &mut self.exec {
+            e.set_speed(speed, vertical);
+        }
+    }
+
     /// The executor's next event.
     pub(super) fn poll_exec_event(&mut self) -> Option<ExecEvent> {
         self.exec.as_mut().and_then(Executor::poll_event)

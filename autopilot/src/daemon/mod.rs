@@ -18,7 +18,7 @@
 //! * [`step`], [`gcs`], [`setpoints`], [`missions`], [`streams`], [`integrity`],
 //!   [`faults`], [`services`]: the [`Autopilot`]'s `impl` blocks, the handlers that
 //!   route one input through the sub-states; [`denial`]: why a request is refused; [`setpoint_check`]:
-//!   a setpoint against the limits;
+//!   a setpoint against the limits; [`setpoint_input`]: the setpoints as received;
 //! * [`wire`]: every conversion between MAVLink messages and the vocabulary;
 //! * [`telemetry`], [`params`], [`limits`], [`modes`], [`stats`], [`config`],
 //!   [`validation`], [`embedded`] (the default configuration, built in): the parts;
@@ -62,6 +62,7 @@ pub mod run;
 pub mod service_state;
 pub mod services;
 pub mod setpoint_check;
+pub mod setpoint_input;
 pub mod setpoints;
 pub mod signing;
 pub mod signing_store;

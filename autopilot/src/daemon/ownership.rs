@@ -5,7 +5,7 @@
 //!   MAVProxy's and pymavlink's) keeps the GCS failsafe off; another station's does not.
 //! * With `SYSID_ENFORCE` = 1, what changes the vehicle's state is accepted from the
 //!   owner only ([`changes_state`]): commands but the read-only requests, mode changes,
-//!   setpoints, sticks, PARAM_SET, mission uploads, clears and current-item changes, home
+//!   setpoints (guided items too), sticks, PARAM_SET, mission uploads, clears and current-item changes, home
 //!   and origin. Reads (parameters, missions, messages on request) stay open to anyone,
 //!   so a second station can watch. A refusal answers as the protocol allows (COMMAND_ACK
 //!   DENIED, PARAM_ERROR PERMISSION_DENIED, MISSION_ACK DENIED) with a STATUSTEXT, and
@@ -28,6 +28,8 @@ pub fn changes_state(input: &GcsInput) -> bool {
         ),
         GcsInput::SetMode { .. }
         | GcsInput::Setpoint(_)
+        | GcsInput::GlobalSetpoint(_)
+        | GcsInput::GuidedItem(_)
         | GcsInput::Sticks(_)
         | GcsInput::ParamSet { .. }
         | GcsInput::MissionSetCurrent { .. }

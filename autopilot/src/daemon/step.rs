@@ -2,7 +2,8 @@
 //!
 //! Disarmed (or with the plant link lost) the observer and the fault detector run with
 //! the thrusters off and the reference rests at the estimate. Armed, each control step
-//! checks the GUIDED setpoint stream, runs the mission in AUTO or the return in RTL,
+//! checks the GUIDED setpoint stream, runs the mission in AUTO, the return in RTL or
+//! the position target's leg in GUIDED,
 //! shapes the reference, replaces the axes the mode does not hold by the sticks'
 //! wrench, and steps the loop.
 
@@ -144,6 +145,7 @@ impl Autopilot {
         match self.mode() {
             FlightMode::Auto => self.mission_step(t),
             FlightMode::Rtl => self.rtl_step(t),
+            FlightMode::Guided => self.guided_step(t),
             _ => {}
         }
         let controlled = self.mode().controlled();
@@ -184,8 +186,9 @@ impl Autopilot {
             .manual_wrench(now, m.timeout, m.gain, &self.nav.axis_limits())
     }
 
-    /// In GUIDED, at vehicle time `t` (s): a setpoint stream silent for `SP_TIMEOUT`
-    /// holds the current reference.
+    /// In GUIDED, at vehicle time `t` (s): a setpoint stream (velocities,
+    /// accelerations, yaw rates) silent for `SP_TIMEOUT` holds the current reference; a
+    /// position target needs no stream.
     pub(super) fn check_setpoint_stream(&mut self, t: f64) {
         if self.mode() != FlightMode::Guided {
             return;

@@ -8,13 +8,18 @@
 //!   the estimate's position and velocity.
 //! * The shaper always runs with the latest limits (`Guidance::set_limits`, from the
 //!   REF_* parameters).
-//! * In GUIDED, the vehicle time (s) of the latest setpoint is kept: when none came for
-//!   `SP_TIMEOUT`, every axis holds the current reference. Entering a mode forgets it.
+//! * In GUIDED, a position target is a straight leg ([`guidance::leg`]) from the
+//!   reference to it, flown within the reference limits and then held, until another
+//!   target replaces it: it needs no stream. The vehicle time (s) of the latest
+//!   streamed setpoint (a velocity, acceleration or yaw rate) is kept: when none came
+//!   for `SP_TIMEOUT`, every axis holds the current reference. Entering a mode forgets
+//!   both.
 //! * The sticks give a body wrench only while fresh (`MAN_TIMEOUT`, wall time).
 
 use std::time::Duration;
 
 use guidance::Reference;
+use guidance::leg::{Leg, LegLimits};
 use guidance::shaper::{Limits, Shaper, Target};
 use model::Vector4;
 
@@ -41,12 +46,28 @@ pub fn shaper_limits(r: &ReferenceSection) -> Limits {
     }
 }
 
-/// The reference shaper, the setpoint stream's age and the sticks.
+/// The limits of a GUIDED leg of the shaper's `limits`: REF_VEL_XY/Z, REF_ACC_XY/Z,
+/// REF_JERK, REF_BW.
+fn leg_limits(l: &Limits) -> LegLimits {
+    LegLimits {
+        speed_xy: l.speed[0],
+        speed_z: l.speed[2],
+        accel_xy: l.accel[0],
+        accel_z: l.accel[2],
+        jerk: l.jerk[0],
+        bandwidth: l.bandwidth,
+    }
+}
+
+/// The reference shaper, the GUIDED leg, the setpoint stream's age and the sticks.
 #[derive(Debug)]
 pub struct Guidance {
     /// The limits every shaper runs with.
     limits: Limits,
     shaper: Option<Shaper>,
+    /// The GUIDED position target's leg and the vehicle time (s) it was last advanced
+    /// to; kept once flown (it then holds its end).
+    leg: Option<(Leg, f64)>,
     /// Vehicle time (s) of the latest GUIDED setpoint applied.
     setpoint_at: Option<f64>,
     sticks: Sticks,
@@ -60,6 +81,7 @@ impl Guidance {
         Guidance {
             limits,
             shaper: None,
+            leg: None,
             setpoint_at: None,
             sticks: Sticks::default(),
             sticks_at: None,
@@ -71,6 +93,71 @@ impl Guidance {
         self.limits = limits;
         if let Some(s) = &mut self.shaper {
             s.set_limits(limits);
+        }
+        if let Some((leg, _)) = &mut self.leg {
+            leg.set_limits(&leg_limits(&limits));
+        }
+    }
+
+    /// GUIDED: a leg from the current reference to `to` (m, NED) from `t` (s), within
+    /// the reference limits, starting with the reference's motion along it, facing
+    /// `yaw` (rad) when given; the setpoint stream is forgotten (a position target
+    /// needs none). The leg in progress is kept when `to` is its end. Nothing without a
+    /// reference.
+    pub(super) fn go_to(&mut self, t: f64, to: [f64; 3], yaw: Option<f64>) {
+        let Some(r) = self.current() else { return };
+        // The same target again (a ground station repeating it) keeps the leg.
+        let same = self
+            .goal()
+            .is_some_and(|g| (0..3).all(|i| (g[i] - to[i]).abs() < 1e-6));
+        if !same {
+            let three = |v: &Vector4| [v[0], v[1], v[2]];
+            let (from, vel, acc) = (three(&r.pos), three(&r.vel), three(&r.acc));
+            let leg = Leg::moving(from, to, vel, acc, &leg_limits(&self.limits));
+            self.leg = Some((leg, t));
+        }
+        self.setpoint_at = None;
+        if let (Some(yaw), Some([current, ..])) = (yaw, self.target(3, t)) {
+            let wanted = current + model::wrap_angle(yaw - current);
+            self.set_target(3, t, Target::hold(wanted, t));
+        }
+    }
+
+    /// Where the GUIDED leg goes (m, NED), if there is one.
+    pub(super) fn goal(&self) -> Option<[f64; 3]> {
+        self.leg.as_ref().map(|(leg, _)| leg.end())
+    }
+
+    /// GUIDED at `t` (s): the leg advanced and its point set as x, y, z's target (with
+    /// its velocity and acceleration). No allocation.
+    pub(super) fn leg_step(&mut self, t: f64) {
+        let Some((leg, at)) = &mut self.leg else {
+            return;
+        };
+        leg.advance(t - *at);
+        *at = t;
+        let (pos, vel, acc) = leg.target();
+        for i in 0..3 {
+            let target = Target {
+                pos: pos[i],
+                vel: vel[i],
+                acc: acc[i],
+                t0: t,
+            };
+            self.set_target(i, t, target);
+        }
+    }
+
+    /// A streamed setpoint at `t` (s) replaces the GUIDED leg: x, y, z hold their
+    /// target's position (the setpoint then sets the axes it gives), so an axis it does
+    /// not give keeps no velocity of the leg's.
+    pub(super) fn drop_leg(&mut self, t: f64) {
+        if self.leg.take().is_some() {
+            for i in 0..3 {
+                if let Some([p, ..]) = self.target(i, t) {
+                    self.set_target(i, t, Target::hold(p, t));
+                }
+            }
         }
     }
 
@@ -130,6 +217,7 @@ impl Guidance {
                 shaper.set_target(2, t, Target::hold(0.0, t));
             }
         }
+        self.leg = None;
         self.setpoint_at = None;
     }
 
@@ -153,19 +241,21 @@ impl Guidance {
             .step(t)
     }
 
-    /// Forgets the reference (with the estimate).
+    /// Forgets the reference (with the estimate), and the leg with it.
     pub(super) fn forget(&mut self) {
         self.shaper = None;
+        self.leg = None;
     }
 
-    /// A GUIDED setpoint was applied at `t` (s).
+    /// A streamed GUIDED setpoint (a velocity, acceleration or yaw rate) was applied
+    /// at `t` (s).
     pub(super) fn setpoint_applied(&mut self, t: f64) {
         self.setpoint_at = Some(t);
     }
 
-    /// At `t` (s): when the latest GUIDED setpoint is older than `timeout` (s), every
-    /// axis holds the current reference and the stream is forgotten. Returns whether it
-    /// was stale.
+    /// At `t` (s): when the latest streamed GUIDED setpoint is older than `timeout`
+    /// (s), every axis holds the current reference and the stream is forgotten. Returns
+    /// whether it was stale.
     pub(super) fn setpoint_stale(&mut self, t: f64, timeout: f64) -> bool {
         match self.setpoint_at {
             Some(at) if t - at > timeout => {

@@ -34,6 +34,9 @@ impl Origin {
     }
 }
 
+/// The smallest NAV_LOITER_TURNS radius flown (m): below it the circle is a point.
+pub const MIN_RADIUS: f64 = 0.1;
+
 /// Limits the mission is checked against.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limits {
@@ -61,6 +64,17 @@ impl Item {
                 Some([n, e, -f64::from(self.z)])
             }
         }
+    }
+
+    /// A NAV_LAND's north and east (m) when it gives a place: x and y not both 0 (0, 0
+    /// is "where the vehicle is", ArduPilot's convention for a location), in a frame
+    /// with a position (the global ones need the origin).
+    pub fn land_position(&self, origin: Option<Origin>) -> Option<[f64; 2]> {
+        if self.x == 0 && self.y == 0 {
+            return None;
+        }
+        let [n, e, _] = self.local_position(origin)?;
+        Some([n, e])
     }
 
     /// Checks one item on its own; `count` is the size of the mission (for DO_JUMP).
@@ -137,6 +151,44 @@ impl Item {
                 finite(p[1], MissionResult::InvalidParam2)?;
                 if p[1] < -1.0 || p[1].fract() != 0.0 {
                     return Err(MissionResult::InvalidParam2);
+                }
+            }
+            Command::LoiterTurns => {
+                finite(p[0], MissionResult::InvalidParam1)?;
+                if p[0] <= 0.0 {
+                    return Err(MissionResult::InvalidParam1);
+                }
+                finite(p[2], MissionResult::InvalidParam3)?;
+                if f64::from(p[2].abs()) < MIN_RADIUS {
+                    return Err(MissionResult::InvalidParam3);
+                }
+                // The whole circle within MIS_MAX_DIST.
+                if let Some(c) = self.local_position(limits.origin) {
+                    let reach = |v: f64| v.abs() + f64::from(p[2].abs());
+                    if reach(c[0]) > limits.max_distance {
+                        return Err(MissionResult::InvalidParam5X);
+                    }
+                    if reach(c[1]) > limits.max_distance {
+                        return Err(MissionResult::InvalidParam6Y);
+                    }
+                }
+            }
+            Command::Land if !(self.x == 0 && self.y == 0) => {
+                // A place to go to first: a frame with a position, within MIS_MAX_DIST
+                // (its altitude is not used: NAV_LAND ends on the surface).
+                if frame == Frame::Mission || (frame.is_global() && limits.origin.is_none()) {
+                    return Err(MissionResult::UnsupportedFrame);
+                }
+                if frame.is_global() && !(-90e7..=90e7).contains(&(self.x as f64)) {
+                    return Err(MissionResult::InvalidParam5X);
+                }
+                if let Some([n, e]) = self.land_position(limits.origin) {
+                    if n.abs() > limits.max_distance {
+                        return Err(MissionResult::InvalidParam5X);
+                    }
+                    if e.abs() > limits.max_distance {
+                        return Err(MissionResult::InvalidParam6Y);
+                    }
                 }
             }
             Command::LoiterUnlim | Command::ReturnToLaunch | Command::Land => {}

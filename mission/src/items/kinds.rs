@@ -48,11 +48,15 @@ pub enum Command {
     Waypoint,
     /// MAV_CMD_NAV_LOITER_UNLIM (17): go there and hold.
     LoiterUnlim,
+    /// MAV_CMD_NAV_LOITER_TURNS (18): param1 turns (> 0), param3 radius (m; positive
+    /// clockwise, negative counter-clockwise), about its position at its depth.
+    LoiterTurns,
     /// MAV_CMD_NAV_LOITER_TIME (19): go there, hold param1 s.
     LoiterTime,
     /// MAV_CMD_NAV_RETURN_TO_LAUNCH (20): back to the start point, then surface.
     ReturnToLaunch,
-    /// MAV_CMD_NAV_LAND (21): surface where the vehicle is.
+    /// MAV_CMD_NAV_LAND (21): to its latitude and longitude first when it has them
+    /// (not both 0), level, then surface.
     Land,
     /// MAV_CMD_NAV_DELAY (93): hold param1 s.
     Delay,
@@ -70,6 +74,7 @@ impl Command {
         Some(match id {
             16 => Command::Waypoint,
             17 => Command::LoiterUnlim,
+            18 => Command::LoiterTurns,
             19 => Command::LoiterTime,
             20 => Command::ReturnToLaunch,
             21 => Command::Land,
@@ -86,6 +91,7 @@ impl Command {
         match self {
             Command::Waypoint => 16,
             Command::LoiterUnlim => 17,
+            Command::LoiterTurns => 18,
             Command::LoiterTime => 19,
             Command::ReturnToLaunch => 20,
             Command::Land => 21,
@@ -100,7 +106,7 @@ impl Command {
     pub fn has_position(self) -> bool {
         matches!(
             self,
-            Command::Waypoint | Command::LoiterUnlim | Command::LoiterTime
+            Command::Waypoint | Command::LoiterUnlim | Command::LoiterTime | Command::LoiterTurns
         )
     }
 }

@@ -18,7 +18,7 @@ use mavlink::dialects::common::{
 
 use super::super::commands::{BadParam, Command, CommandId, CommandRequest, Message};
 use super::super::io::{
-    BadMeasurement, GcsInput, Global, Measurement, Setpoint, SetpointUse, Sticks,
+    BadMeasurement, GcsInput, Global, GlobalSetpoint, Measurement, Setpoint, SetpointUse, Sticks,
 };
 
 /// param2 of MAV_CMD_COMPONENT_ARM_DISARM that skips the checks (MAVLink spec).
@@ -103,12 +103,26 @@ pub fn decode(msg: &MavMessage, sys: u8, comp: u8) -> Option<GcsInput> {
             ];
             let mut input = request(c.command, p, 0);
             // A place in COMMAND_INT is exact in 1e-7 deg; its f32 copy is not.
-            if let GcsInput::Command(CommandRequest {
-                command: Command::SetHome { lat, lon, .. },
-                ..
-            }) = &mut input
-            {
-                (*lat, *lon) = (f64::from(c.x) * 1e-7, f64::from(c.y) * 1e-7);
+            let exact = (f64::from(c.x) * 1e-7, f64::from(c.y) * 1e-7);
+            match &mut input {
+                GcsInput::Command(CommandRequest {
+                    command: Command::SetHome { lat, lon, .. },
+                    ..
+                }) => (*lat, *lon) = exact,
+                GcsInput::Command(CommandRequest {
+                    command:
+                        Command::Reposition {
+                            lat,
+                            lon,
+                            unsupported_frame,
+                            ..
+                        },
+                    ..
+                }) => {
+                    (*lat, *lon) = exact;
+                    *unsupported_frame = unsupported_global(c.frame);
+                }
+                _ => {}
             }
             input
         }
@@ -144,35 +158,33 @@ pub fn decode(msg: &MavMessage, sys: u8, comp: u8) -> Option<GcsInput> {
         MavMessage::SET_POSITION_TARGET_LOCAL_NED(s)
             if for_us(s.target_system, s.target_component, sys, comp) =>
         {
-            let m = s.type_mask;
-            let used = |f: PositionTargetTypemask| !m.contains(f);
-            use PositionTargetTypemask as T;
             GcsInput::Setpoint(Setpoint {
                 local_ned: s.coordinate_frame == MavFrame::MAV_FRAME_LOCAL_NED,
-                used: SetpointUse {
-                    pos: [
-                        used(T::POSITION_TARGET_TYPEMASK_X_IGNORE),
-                        used(T::POSITION_TARGET_TYPEMASK_Y_IGNORE),
-                        used(T::POSITION_TARGET_TYPEMASK_Z_IGNORE),
-                    ],
-                    vel: [
-                        used(T::POSITION_TARGET_TYPEMASK_VX_IGNORE),
-                        used(T::POSITION_TARGET_TYPEMASK_VY_IGNORE),
-                        used(T::POSITION_TARGET_TYPEMASK_VZ_IGNORE),
-                    ],
-                    acc: [
-                        used(T::POSITION_TARGET_TYPEMASK_AX_IGNORE),
-                        used(T::POSITION_TARGET_TYPEMASK_AY_IGNORE),
-                        used(T::POSITION_TARGET_TYPEMASK_AZ_IGNORE),
-                    ],
-                    yaw: used(T::POSITION_TARGET_TYPEMASK_YAW_IGNORE),
-                    yaw_rate: used(T::POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE),
-                },
+                used: setpoint_use(s.type_mask),
                 pos: [s.x, s.y, s.z].map(f64::from),
                 vel: [s.vx, s.vy, s.vz].map(f64::from),
                 acc: [s.afx, s.afy, s.afz].map(f64::from),
                 yaw: f64::from(s.yaw),
                 yaw_rate: f64::from(s.yaw_rate),
+            })
+        }
+        MavMessage::SET_POSITION_TARGET_GLOBAL_INT(s)
+            if for_us(s.target_system, s.target_component, sys, comp) =>
+        {
+            GcsInput::GlobalSetpoint(GlobalSetpoint {
+                unsupported_frame: unsupported_global(s.coordinate_frame),
+                lat: f64::from(s.lat_int) * 1e-7,
+                lon: f64::from(s.lon_int) * 1e-7,
+                alt: f64::from(s.alt),
+                setpoint: Setpoint {
+                    local_ned: true,
+                    used: setpoint_use(s.type_mask),
+                    pos: [0.0; 3],
+                    vel: [s.vx, s.vy, s.vz].map(f64::from),
+                    acc: [s.afx, s.afy, s.afz].map(f64::from),
+                    yaw: f64::from(s.yaw),
+                    yaw_rate: f64::from(s.yaw_rate),
+                },
             })
         }
         MavMessage::MANUAL_CONTROL(m) if m.target == sys || m.target == 0 => {
@@ -217,6 +229,45 @@ pub fn decode(msg: &MavMessage, sys: u8, comp: u8) -> Option<GcsInput> {
         m if m.target_system_id().is_some_and(|t| t != 0 && t != sys) => return None,
         m => GcsInput::Other(m.message_name()),
     })
+}
+
+/// The fields a SET_POSITION_TARGET_* type_mask uses (its ignore bits clear).
+fn setpoint_use(m: PositionTargetTypemask) -> SetpointUse {
+    use PositionTargetTypemask as T;
+    let used = |f: T| !m.contains(f);
+    SetpointUse {
+        pos: [
+            used(T::POSITION_TARGET_TYPEMASK_X_IGNORE),
+            used(T::POSITION_TARGET_TYPEMASK_Y_IGNORE),
+            used(T::POSITION_TARGET_TYPEMASK_Z_IGNORE),
+        ],
+        vel: [
+            used(T::POSITION_TARGET_TYPEMASK_VX_IGNORE),
+            used(T::POSITION_TARGET_TYPEMASK_VY_IGNORE),
+            used(T::POSITION_TARGET_TYPEMASK_VZ_IGNORE),
+        ],
+        acc: [
+            used(T::POSITION_TARGET_TYPEMASK_AX_IGNORE),
+            used(T::POSITION_TARGET_TYPEMASK_AY_IGNORE),
+            used(T::POSITION_TARGET_TYPEMASK_AZ_IGNORE),
+        ],
+        yaw: used(T::POSITION_TARGET_TYPEMASK_YAW_IGNORE),
+        yaw_rate: used(T::POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE),
+    }
+}
+
+/// `None` for a global frame the daemon reads (GLOBAL, GLOBAL_RELATIVE_ALT and their
+/// _INT forms: altitude negative below the surface), else the frame's number. Terrain
+/// frames are not read: the daemon knows no seabed.
+fn unsupported_global(f: MavFrame) -> Option<u8> {
+    use MavFrame as F;
+    match f {
+        F::MAV_FRAME_GLOBAL
+        | F::MAV_FRAME_GLOBAL_INT
+        | F::MAV_FRAME_GLOBAL_RELATIVE_ALT
+        | F::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT => None,
+        other => Some(other as u8),
+    }
 }
 
 fn bad(i: usize, p: &[f32; 7], expected: &'static str) -> BadParam {
@@ -372,6 +423,24 @@ fn decode_command(cmd: MavCmd, p: &[f32; 7]) -> Result<Command, BadParam> {
             speed: finite(p, 1, "a speed (m/s; -1 no change)")?,
         },
         MavCmd::MAV_CMD_NAV_LAND => Command::Land,
+        MavCmd::MAV_CMD_NAV_LOITER_UNLIM => Command::LoiterUnlim,
+        MavCmd::MAV_CMD_DO_REPOSITION => {
+            // param2 is a bitmask (MAV_DO_REPOSITION_FLAGS); NaN is "not given".
+            let flags = if p[1].is_nan() {
+                0
+            } else {
+                whole(p, 1, 0.0, 255.0, "a MAV_DO_REPOSITION_FLAGS bitmask")? as u32
+            };
+            // A COMMAND_LONG's frame: ArduPilot converts it as GLOBAL_RELATIVE_ALT,
+            // its latitude and longitude the f32 degrees of param5 and param6.
+            Command::Reposition {
+                change_mode: flags & 1 == 1,
+                unsupported_frame: None,
+                lat: f64::from(p[4]),
+                lon: f64::from(p[5]),
+                alt: f64::from(p[6]),
+            }
+        }
         MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH => Command::ReturnToLaunch,
         MavCmd::MAV_CMD_MISSION_START => Command::MissionStart {
             first: whole(p, 0, 0.0, 65535.0, "an item number (whole, 0..65535)")? as u16,

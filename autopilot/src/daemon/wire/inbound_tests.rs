@@ -116,3 +116,91 @@ fn message_ids_become_the_daemons_messages() {
         }
     );
 }
+
+#[test]
+fn reposition_and_global_targets_keep_their_place_exactly() {
+    let (x, y) = (432_950_271, 53_700_123);
+    let int = MavMessage::COMMAND_INT(mav::COMMAND_INT_DATA {
+        target_system: 1,
+        target_component: 1,
+        frame: MavFrame::MAV_FRAME_GLOBAL,
+        command: MavCmd::MAV_CMD_DO_REPOSITION,
+        param1: -1.0,
+        param2: 1.0,
+        param4: f32::NAN,
+        x,
+        y,
+        z: -1.5,
+        ..Default::default()
+    });
+    let Some(GcsInput::Command(req)) = decode(&int, 1, 1) else {
+        panic!("a command");
+    };
+    assert_eq!(
+        req.command,
+        Command::Reposition {
+            change_mode: true,
+            unsupported_frame: None,
+            lat: f64::from(x) * 1e-7,
+            lon: f64::from(y) * 1e-7,
+            alt: -1.5
+        }
+    );
+    // A terrain frame is named, for the refusal; COMMAND_LONG's is ArduPilot's
+    // GLOBAL_RELATIVE_ALT, its place in f32 degrees; param2 NaN: no mode change.
+    let terrain = match int {
+        MavMessage::COMMAND_INT(mut c) => {
+            c.frame = MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT;
+            MavMessage::COMMAND_INT(c)
+        }
+        _ => unreachable!(),
+    };
+    let Some(GcsInput::Command(req)) = decode(&terrain, 1, 1) else {
+        panic!("a command");
+    };
+    assert!(matches!(
+        req.command,
+        Command::Reposition {
+            unsupported_frame: Some(10),
+            ..
+        }
+    ));
+    let long = command(
+        MavCmd::MAV_CMD_DO_REPOSITION,
+        &p(&[-1.0, f32::NAN, 0.0, f32::NAN, 43.295, 5.37, -2.0]),
+    );
+    assert_eq!(
+        long,
+        Command::Reposition {
+            change_mode: false,
+            unsupported_frame: None,
+            lat: f64::from(43.295f32),
+            lon: f64::from(5.37f32),
+            alt: -2.0
+        }
+    );
+    assert!(malformed(&command(MavCmd::MAV_CMD_DO_REPOSITION, &p(&[-1.0, 0.5]))).is_some());
+    assert_eq!(
+        command(MavCmd::MAV_CMD_NAV_LOITER_UNLIM, &p(&[])),
+        Command::LoiterUnlim
+    );
+    let global =
+        MavMessage::SET_POSITION_TARGET_GLOBAL_INT(mav::SET_POSITION_TARGET_GLOBAL_INT_DATA {
+            target_system: 1,
+            target_component: 1,
+            coordinate_frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+            type_mask: PositionTargetTypemask::from_bits_truncate(0b0000_1101_1111_1000),
+            lat_int: x,
+            lon_int: y,
+            alt: -2.5,
+            ..Default::default()
+        });
+    let Some(GcsInput::GlobalSetpoint(g)) = decode(&global, 1, 1) else {
+        panic!("a global setpoint");
+    };
+    assert_eq!(g.unsupported_frame, None);
+    assert_eq!(g.lat, f64::from(x) * 1e-7);
+    assert_eq!(g.alt, -2.5);
+    assert_eq!(g.setpoint.used.pos, [true; 3]);
+    assert_eq!(g.setpoint.used.vel, [false; 3]);
+}

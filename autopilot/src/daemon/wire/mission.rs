@@ -45,6 +45,21 @@ fn mav_mission_type(t: MissionType) -> MavMissionType {
 }
 
 /// Decodes a mission message (whether it is addressed to us is the caller's check).
+/// An item of an upload, or, with `current` 2, ArduPilot's guided item: a place for
+/// GUIDED, apart from any mission (what QGroundControl's "Go to location" sends an
+/// ArduSub vehicle).
+fn item_or_guided(seq: u16, item: Item, mission_type: MissionType) -> GcsInput {
+    if item.current == 2 {
+        GcsInput::GuidedItem(item)
+    } else {
+        GcsInput::Mission(In::Item {
+            seq,
+            item,
+            mission_type,
+        })
+    }
+}
+
 pub fn inbound(msg: &MavMessage) -> Option<GcsInput> {
     Some(match msg {
         MavMessage::MISSION_COUNT(m) => GcsInput::Mission(In::Count {
@@ -52,9 +67,9 @@ pub fn inbound(msg: &MavMessage) -> Option<GcsInput> {
             mission_type: mission_type(m.mission_type),
             numbering: Numbering::HomeAtZero,
         }),
-        MavMessage::MISSION_ITEM_INT(m) => GcsInput::Mission(In::Item {
-            seq: m.seq,
-            item: Item {
+        MavMessage::MISSION_ITEM_INT(m) => item_or_guided(
+            m.seq,
+            Item {
                 frame: m.frame as u8,
                 command: m.command as u16,
                 current: m.current,
@@ -64,14 +79,14 @@ pub fn inbound(msg: &MavMessage) -> Option<GcsInput> {
                 y: m.y,
                 z: m.z,
             },
-            mission_type: mission_type(m.mission_type),
-        }),
+            mission_type(m.mission_type),
+        ),
         MavMessage::MISSION_ITEM(m) => {
             let frame = m.frame as u8;
             let (x, y) = encode_xy(frame, f64::from(m.x), f64::from(m.y));
-            GcsInput::Mission(In::Item {
-                seq: m.seq,
-                item: Item {
+            item_or_guided(
+                m.seq,
+                Item {
                     frame,
                     command: m.command as u16,
                     current: m.current,
@@ -81,8 +96,8 @@ pub fn inbound(msg: &MavMessage) -> Option<GcsInput> {
                     y,
                     z: m.z,
                 },
-                mission_type: mission_type(m.mission_type),
-            })
+                mission_type(m.mission_type),
+            )
         }
         MavMessage::MISSION_REQUEST_INT(m) => GcsInput::Mission(In::Request {
             seq: m.seq,

@@ -334,6 +334,7 @@ pub fn encode(out: &Out) -> Vec<MavMessage> {
                     | C::MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
                     | C::MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
                     | C::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                    | C::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
                     | C::MAV_PROTOCOL_CAPABILITY_MAVLINK2,
                 uid: 0x4155_5600_0000_0000 | u64::from(*system_id),
                 flight_sw_version: version,

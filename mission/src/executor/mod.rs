@@ -1,20 +1,31 @@
 //! Flying a mission: item by item, a smooth reference along straight legs.
 //!
 //! Each leg goes from where the vehicle's reference is to the item's position along
-//! the straight line, with the distance covered following a jerk-limited profile
-//! ([`guidance::profile`]): the reference starts and ends at rest, its position, velocity
+//! the straight line ([`guidance::leg`]), with the distance covered following a
+//! jerk-limited profile: the reference starts and ends at rest, its position, velocity
 //! and acceleration are continuous, and it never leaves the line, so the cross-track
 //! error is the controller's alone. Speed, acceleration and jerk along the leg are the
 //! largest that keep the horizontal and vertical components within their limits.
+//! A NAV_LOITER_TURNS flies a leg to its circle's nearest point, then the circle
+//! ([`circle`]), the arc length following the same kind of profile.
 //!
 //! An item is reached when the leg is flown, the estimated position is within the
 //! acceptance radius, and its hold time has passed. Pure logic: time and the estimate
 //! come in as arguments.
+//!
+//! * here: the types, the executor's state and its stepping;
+//! * [`begin`]: what each item does when it becomes current;
+//! * [`circle`]: the circles of a NAV_LOITER_TURNS.
 
 use std::collections::VecDeque;
 
 use crate::items::{Command, Item, Mission, Origin};
-use guidance::profile::{AxisLimits, Profile};
+use guidance::leg::{Leg, LegLimits};
+
+mod begin;
+pub mod circle;
+
+use circle::Circle;
 
 /// Limits and defaults of mission flight.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -74,73 +85,6 @@ pub struct Target {
     pub yaw: Option<f64>,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Leg {
-    from: [f64; 3],
-    dir: [f64; 3],
-    len: f64,
-    s: Profile,
-    limits: AxisLimits,
-}
-
-impl Leg {
-    fn new(from: [f64; 3], to: [f64; 3], speed_xy: f64, l: &PathLimits) -> Leg {
-        let d = [to[0] - from[0], to[1] - from[1], to[2] - from[2]];
-        let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        let dir = if len > 1e-9 {
-            d.map(|c| c / len)
-        } else {
-            [0.0; 3]
-        };
-        let h = dir[0].hypot(dir[1]);
-        let v = dir[2].abs();
-        let along = |xy: f64, z: f64| {
-            let a = if h > 1e-9 { xy / h } else { f64::INFINITY };
-            let b = if v > 1e-9 { z / v } else { f64::INFINITY };
-            a.min(b)
-        };
-        Leg {
-            from,
-            dir,
-            len,
-            s: Profile {
-                p: -len,
-                ..Default::default()
-            },
-            limits: AxisLimits {
-                bandwidth: l.bandwidth,
-                speed: along(speed_xy, l.speed_z),
-                accel: along(l.accel_xy, l.accel_z),
-                jerk: l.jerk,
-            },
-        }
-    }
-
-    fn target(&self) -> ([f64; 3], [f64; 3], [f64; 3]) {
-        let s = self.len + self.s.p;
-        let f = |k: f64| self.dir.map(|c| c * k);
-        let p = f(s);
-        (
-            [
-                self.from[0] + p[0],
-                self.from[1] + p[1],
-                self.from[2] + p[2],
-            ],
-            f(self.s.v),
-            f(self.s.a),
-        )
-    }
-
-    fn end(&self) -> [f64; 3] {
-        let f = self.dir.map(|c| c * self.len);
-        [
-            self.from[0] + f[0],
-            self.from[1] + f[1],
-            self.from[2] + f[2],
-        ]
-    }
-}
-
 /// What follows a leg or a hold.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Then {
@@ -152,12 +96,20 @@ enum Then {
     Surface,
     /// The mission is over once there.
     Finish,
+    /// NAV_LAND's first leg, to its position: then up to the surface there, and the
+    /// item is reached.
+    Land,
+    /// NAV_LOITER_TURNS's leg to its circle: then the circle, and the item is reached
+    /// at its end.
+    Circle(Circle),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
     Idle,
     Travel(Leg, Then),
+    /// Flying a NAV_LOITER_TURNS's circles.
+    Circle(Circle),
     /// At `pos`, since `arrived` (None until within the radius), then `then`.
     Hold {
         pos: [f64; 3],
@@ -178,6 +130,8 @@ pub struct Executor {
     phase: Phase,
     state: State,
     speed_xy: f64,
+    /// Vertical speed (m/s) a DO_CHANGE_SPEED command set, instead of the limits'.
+    speed_z: Option<f64>,
     yaw: Option<f64>,
     yaw_locked: bool,
     home: Option<[f64; 3]>,
@@ -206,6 +160,7 @@ impl Executor {
             phase: Phase::Idle,
             state: State::NotStarted,
             speed_xy: limits.speed_xy,
+            speed_z: None,
             yaw: None,
             yaw_locked: false,
             home: None,
@@ -249,6 +204,42 @@ impl Executor {
     /// Changes the limits (takes effect on the next leg).
     pub fn set_limits(&mut self, limits: PathLimits) {
         self.limits = limits;
+    }
+
+    /// MAV_CMD_DO_CHANGE_SPEED during the mission: the horizontal speed (m/s; or the
+    /// vertical one with `vertical`) of the leg in progress, from now on, and of every
+    /// later leg, as a DO_CHANGE_SPEED item does (ArduPilot's `set_speed_NE` changes the
+    /// leg being flown too). Checked against the vehicle's limits by the caller.
+    pub fn set_speed(&mut self, speed: f64, vertical: bool) {
+        if vertical {
+            self.speed_z = Some(speed);
+        } else {
+            self.speed_xy = speed;
+        }
+        let limits = self.leg_limits();
+        match &mut self.phase {
+            Phase::Travel(leg, _) => leg.set_limits(&limits),
+            Phase::Circle(c) => c.set_limits(&limits),
+            _ => {}
+        }
+    }
+
+    /// The horizontal speed the mission flies at now (m/s).
+    pub fn speed(&self) -> f64 {
+        self.speed_xy
+    }
+
+    /// What a leg is flown with now: the mission's speeds, the limits otherwise.
+    fn leg_limits(&self) -> LegLimits {
+        let l = &self.limits;
+        LegLimits {
+            speed_xy: self.speed_xy,
+            speed_z: self.speed_z.unwrap_or(l.speed_z),
+            accel_xy: l.accel_xy,
+            accel_z: l.accel_z,
+            jerk: l.jerk,
+            bandwidth: l.bandwidth,
+        }
     }
 
     /// Makes `seq` the current item (MISSION_SET_CURRENT); flown from there on the next
@@ -316,100 +307,6 @@ impl Executor {
         self.begin(t, pos);
     }
 
-    /// Starts the current item from `pos`, running the instantaneous ones at once.
-    fn begin(&mut self, t: f64, pos: [f64; 3]) {
-        for _ in 0..=self.items.len() * 4 {
-            let Some(item) = self.items.get(self.current).copied() else {
-                self.finish(pos);
-                return;
-            };
-            let seq = self.current as u16;
-            let p = item.params;
-            let radius = if p[1] > 0.0 && item.kind() == Some(Command::Waypoint) {
-                f64::from(p[1])
-            } else {
-                self.limits.radius
-            };
-            self.radius = radius;
-            match item.kind() {
-                Some(Command::ChangeSpeed) if p[1] > 0.0 => self.speed_xy = f64::from(p[1]),
-                Some(Command::ChangeSpeed) => {}
-                Some(Command::ConditionYaw) => {
-                    let a = f64::from(p[0]).to_radians();
-                    let base = self.yaw.unwrap_or(0.0);
-                    self.yaw = Some(if p[3] >= 0.5 {
-                        base + if p[2] < 0.0 { -a.abs() } else { a.abs() }
-                    } else {
-                        a
-                    });
-                    self.yaw_locked = true;
-                }
-                Some(Command::Jump) => {
-                    let left = self.jumps[self.current].unwrap_or(0);
-                    if left != 0 {
-                        if left > 0 {
-                            self.jumps[self.current] = Some(left - 1);
-                        }
-                        self.events.push_back(Event::Reached(seq));
-                        self.current = p[0] as usize;
-                        self.events.push_back(Event::Current(self.current as u16));
-                        continue;
-                    }
-                }
-                Some(Command::Delay) => {
-                    self.phase = Phase::Hold {
-                        pos,
-                        arrived: Some(t),
-                        then: Then::Hold(f64::from(p[0])),
-                    };
-                    return;
-                }
-                Some(Command::Waypoint | Command::LoiterTime | Command::LoiterUnlim) => {
-                    let Some(to) = item.local_position(self.origin) else {
-                        // Texts number items as ground stations do (home 0).
-                        let n = crate::home::wire_seq(seq);
-                        self.events
-                            .push_back(Event::Text(format!("Item {n}: no position, skipped")));
-                        self.current += 1;
-                        continue;
-                    };
-                    let then = match item.kind() {
-                        Some(Command::LoiterUnlim) => Then::Forever,
-                        _ => Then::Hold(f64::from(p[0]).max(0.0)),
-                    };
-                    if item.kind() == Some(Command::Waypoint) && p[3].is_finite() {
-                        self.yaw = Some(f64::from(p[3]).to_radians());
-                        self.yaw_locked = false;
-                    } else if !self.yaw_locked && (to[0] - pos[0]).hypot(to[1] - pos[1]) > 0.5 {
-                        self.yaw = Some((to[1] - pos[1]).atan2(to[0] - pos[0]));
-                    }
-                    self.travel(pos, to, then);
-                    return;
-                }
-                Some(Command::Land) => {
-                    self.travel(pos, [pos[0], pos[1], 0.0], Then::Hold(0.0));
-                    return;
-                }
-                Some(Command::ReturnToLaunch) => {
-                    self.travel_home(pos, self.home.unwrap_or(pos));
-                    return;
-                }
-                None => {}
-            }
-            // Instantaneous item done.
-            self.events.push_back(Event::Reached(seq));
-            self.current += 1;
-            if self.current >= self.items.len() {
-                self.finish(pos);
-                return;
-            }
-            self.events.push_back(Event::Current(self.current as u16));
-        }
-        self.events
-            .push_back(Event::Text("Mission loops without moving: stopped".into()));
-        self.finish(pos);
-    }
-
     /// A return's first leg, from `pos` to `home` (m), facing home when it is farther
     /// than 0.5 m horizontally (unless a CONDITION_YAW holds the heading); the surface
     /// at its end follows.
@@ -421,7 +318,7 @@ impl Executor {
     }
 
     fn travel(&mut self, from: [f64; 3], to: [f64; 3], then: Then) {
-        self.phase = Phase::Travel(Leg::new(from, to, self.speed_xy, &self.limits), then);
+        self.phase = Phase::Travel(Leg::new(from, to, &self.leg_limits()), then);
     }
 
     /// Advances to time `t` (s, vehicle clock) with the estimated position `est`.
@@ -438,9 +335,9 @@ impl Executor {
             Phase::Idle => None,
             Phase::Done(pos) => Some(hold(pos, self.yaw)),
             Phase::Travel(mut leg, then) => {
-                leg.s.advance(dt, &leg.limits);
+                leg.advance(dt);
                 let (pos, vel, acc) = leg.target();
-                if leg.s.settled(1e-4) {
+                if leg.flown() {
                     let end = leg.end();
                     self.phase = Phase::Hold {
                         pos: end,
@@ -450,6 +347,30 @@ impl Executor {
                     return self.step(t, est);
                 }
                 self.phase = Phase::Travel(leg, then);
+                Some(Target {
+                    pos,
+                    vel,
+                    acc,
+                    yaw: self.yaw,
+                })
+            }
+            Phase::Circle(mut c) => {
+                c.advance(dt);
+                let (pos, vel, acc) = c.target();
+                if c.flown() {
+                    self.phase = Phase::Hold {
+                        pos: c.end(),
+                        arrived: None,
+                        then: Then::Hold(0.0),
+                    };
+                    return self.step(t, est);
+                }
+                self.phase = Phase::Circle(c);
+                // Facing along the circle (surge, the strongest thrust) unless a
+                // CONDITION_YAW holds the heading.
+                if !self.yaw_locked && vel[0].hypot(vel[1]) > 0.05 {
+                    self.yaw = Some(vel[1].atan2(vel[0]));
+                }
                 Some(Target {
                     pos,
                     vel,
@@ -477,6 +398,11 @@ impl Executor {
                             };
                         }
                         Then::Surface => self.travel(pos, [pos[0], pos[1], 0.0], Then::Finish),
+                        Then::Land => self.travel(pos, [pos[0], pos[1], 0.0], Then::Hold(0.0)),
+                        Then::Circle(mut c) => {
+                            c.set_limits(&self.leg_limits());
+                            self.phase = Phase::Circle(c);
+                        }
                         Then::Finish => {
                             // A return outside the items (`return_home`) reaches none.
                             if self.current < self.items.len() {
