@@ -75,7 +75,8 @@ fn the_survey_is_uploaded_downloaded_and_flown_in_order() {
     path.extend(items.iter().map(|it| it.local_position(ORIGIN).unwrap()));
     let mut worst: f64 = 0.0;
     let mut all = Vec::new();
-    for _ in 0..1200 {
+    // About 160 s with the turns in place (WP_TURN_FIRST).
+    for _ in 0..2400 {
         r.run(0.1);
         all.append(&mut r.outs);
         let eta = r.plant.state().eta;

@@ -91,7 +91,7 @@ const PARAMETER_ONLY: [&str; 2] = ["CTRL_SCHEME", "FD_RESET"];
 /// The parameters of the shipped configuration in index order: ground stations cache
 /// by index, so this order is kept.
 #[rustfmt::skip]
-const ORDER: [&str; 106] = [
+const ORDER: [&str; 107] = [
     "CTRL_SCHEME", "CTRL_RATE_HZ",
     "FAESO_EY_MIN", "FAESO_EY_MAX", "FAESO_W_MIN", "FAESO_W_MAX", "FAESO_ZETA",
     "FADSC_K1_X", "FADSC_K1_Y", "FADSC_K1_Z", "FADSC_K1_PSI",
@@ -109,7 +109,7 @@ const ORDER: [&str; 106] = [
     "REF_BW", "REF_VEL_XY", "REF_VEL_Z", "REF_ACC_XY", "REF_ACC_Z", "REF_JERK",
     "REF_YAW_RATE", "REF_YAW_ACC", "SP_TIMEOUT", "MAN_GAIN", "MAN_TIMEOUT",
     "FS_PLANT_TIMEOUT", "FS_GCS_TIMEOUT", "ARM_CONV_TIME", "ARM_MAX_INNOV",
-    "WP_SPEED", "WP_RADIUS", "MIS_MAX_DEPTH", "MIS_MAX_DIST", "DEPTH_MAX",
+    "WP_SPEED", "WP_RADIUS", "WP_TURN_FIRST", "MIS_MAX_DEPTH", "MIS_MAX_DIST", "DEPTH_MAX",
     "FD_THRESH", "FD_PROBE",
     "NAV_GATE_SIGMAS", "NAV_GATE_POS", "NAV_GATE_YAW", "NAV_MAX_DT", "NAV_PERSIST", "NAV_TIMEOUT",
     "FS_GCS_ENABLE", "FS_GCS_ACTION", "FD_ENABLE", "FD_REALLOC", "FD_RESET",

@@ -37,6 +37,9 @@ const LIMITS: PathLimits = PathLimits {
     jerk: 0.5,
     bandwidth: 1.0,
     radius: 0.2,
+    turn_first: std::f64::consts::PI,
+    yaw_rate: 0.5,
+    yaw_accel: 0.5,
 };
 
 struct Flight {

@@ -15,6 +15,9 @@ const LIMITS: PathLimits = PathLimits {
     jerk: 0.5,
     bandwidth: 1.0,
     radius: 0.2,
+    turn_first: std::f64::consts::PI,
+    yaw_rate: 0.5,
+    yaw_accel: 0.5,
 };
 
 /// An item in MAV_FRAME_LOCAL_NED at north `x`, east `y`, depth `z` (m).

@@ -197,6 +197,10 @@ pub struct MissionSection {
     pub acceptance_radius: f64,
     /// Horizontal speed along mission legs until a DO_CHANGE_SPEED (m/s).
     pub speed: f64,
+    /// A leg turning the heading more than this (deg) starts with a turn in place at
+    /// its start (180: never).
+    #[serde(default = "default_turn_first")]
+    pub turn_first: f64,
     /// Latitude and longitude (deg) of the local origin for global-frame items;
     /// SET_GPS_GLOBAL_ORIGIN changes it.
     #[serde(default)]
@@ -314,6 +318,10 @@ fn default_gcs() -> Vec<String> {
         "tcpin:127.0.0.1:5761,convention=px4".into(),
     ]
 }
+fn default_turn_first() -> f64 {
+    30.0
+}
+
 fn default_rate() -> f64 {
     200.0
 }

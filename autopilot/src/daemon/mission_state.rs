@@ -48,7 +48,8 @@ pub fn upload_limits(settings: &Settings, origin: Option<Origin>) -> Limits {
 }
 
 /// What missions are flown with: WP_SPEED (m/s) horizontally, the reference limits
-/// otherwise, WP_RADIUS (m) to reach an item that gives no radius.
+/// otherwise, WP_RADIUS (m) to reach an item that gives no radius, WP_TURN_FIRST (deg)
+/// the largest heading change flown while translating.
 pub fn path_limits(settings: &Settings) -> PathLimits {
     let r = &settings.reference;
     PathLimits {
@@ -59,6 +60,9 @@ pub fn path_limits(settings: &Settings) -> PathLimits {
         jerk: r.max_jerk,
         bandwidth: r.bandwidth,
         radius: settings.mission.acceptance_radius,
+        turn_first: settings.mission.turn_first.to_radians(),
+        yaw_rate: r.max_yaw_rate,
+        yaw_accel: r.max_yaw_accel,
     }
 }
 
@@ -385,9 +389,11 @@ impl Missions {
         Ok(())
     }
 
-    /// Starts or resumes the executor at `t` (s) from the reference position `pos` (m).
-    pub(super) fn start(&mut self, t: f64, pos: [f64; 3]) {
+    /// Starts or resumes the executor at `t` (s) from the reference position `pos` (m)
+    /// and heading `heading` (rad).
+    pub(super) fn start(&mut self, t: f64, pos: [f64; 3], heading: f64) {
         if let Some(e) = &mut self.exec {
+            e.set_heading(heading);
             e.start(t, pos);
         }
     }

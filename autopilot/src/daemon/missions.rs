@@ -230,7 +230,12 @@ impl Autopilot {
             return;
         }
         let pos = self.reference_position();
-        self.missions.start(t, pos);
+        // The heading the first leg turns from: the reference's (else the estimate's).
+        let heading = self
+            .guidance
+            .target(3, t)
+            .map_or(self.nav.estimate().pos[3], |[h, ..]| h);
+        self.missions.start(t, pos, heading);
         self.drain_mission_events();
     }
 

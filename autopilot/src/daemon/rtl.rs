@@ -63,6 +63,9 @@ mod tests {
         jerk: 0.5,
         bandwidth: 1.0,
         radius: 0.2,
+        turn_first: std::f64::consts::PI,
+        yaw_rate: 0.5,
+        yaw_accel: 0.5,
     };
 
     #[test]

@@ -67,13 +67,14 @@ impl Executor {
                         Some(Command::LoiterUnlim) => Then::Forever,
                         _ => Then::Hold(f64::from(p[0]).max(0.0)),
                     };
+                    let before = self.yaw;
                     if item.kind() == Some(Command::Waypoint) && p[3].is_finite() {
                         self.yaw = Some(f64::from(p[3]).to_radians());
                         self.yaw_locked = false;
                     } else if !self.yaw_locked && (to[0] - pos[0]).hypot(to[1] - pos[1]) > 0.5 {
                         self.yaw = Some((to[1] - pos[1]).atan2(to[0] - pos[0]));
                     }
-                    self.travel(pos, to, then);
+                    self.turn_then_travel(t, before, pos, to, then);
                     return;
                 }
                 Some(Command::Land) => {
@@ -103,10 +104,11 @@ impl Executor {
                     };
                     let edge = Circle::point(center, radius, start);
                     let circle = Circle::new(center, radius, start, turns, &self.leg_limits());
+                    let before = self.yaw;
                     if !self.yaw_locked && (edge[0] - pos[0]).hypot(edge[1] - pos[1]) > 0.5 {
                         self.yaw = Some((edge[1] - pos[1]).atan2(edge[0] - pos[0]));
                     }
-                    self.travel(pos, edge, Then::Circle(circle));
+                    self.turn_then_travel(t, before, pos, edge, Then::Circle(circle));
                     return;
                 }
                 Some(Command::ReturnToLaunch) => {

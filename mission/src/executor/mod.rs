@@ -9,13 +9,23 @@
 //! A NAV_LOITER_TURNS flies a leg to its circle's nearest point, then the circle
 //! ([`circle`]), the arc length following the same kind of profile.
 //!
+//! A leg whose heading (along its track) differs from the heading the vehicle has by
+//! more than [`PathLimits::turn_first`] starts with a turn in place at its start: the
+//! position held, the heading turned, then the leg. A frame such as a BlueROV2's on
+//! T200s cannot turn hard and translate at once (the thrusters saturate), and the
+//! allocation then gives heading up to keep the path, so the heading would arrive late
+//! and the leg be flown sideways; turning first gives the turn every thruster. The
+//! turn lasts as long as the yaw limits need for it ([`turn_time`]), plus
+//! [`TURN_SETTLE`].
+//!
 //! An item is reached when the leg is flown, the estimated position is within the
 //! acceptance radius, and its hold time has passed. Pure logic: time and the estimate
 //! come in as arguments.
 //!
 //! * here: the types, the executor's state and its stepping;
 //! * [`begin`]: what each item does when it becomes current;
-//! * [`circle`]: the circles of a NAV_LOITER_TURNS.
+//! * [`circle`]: the circles of a NAV_LOITER_TURNS;
+//! * `turn`: the turn in place before a leg.
 
 use std::collections::VecDeque;
 
@@ -24,6 +34,9 @@ use guidance::leg::{Leg, LegLimits};
 
 mod begin;
 pub mod circle;
+mod turn;
+
+pub use turn::{TURN_SETTLE, turn_time};
 
 use circle::Circle;
 
@@ -44,6 +57,13 @@ pub struct PathLimits {
     pub bandwidth: f64,
     /// Acceptance radius when an item gives none (m).
     pub radius: f64,
+    /// A leg turning the heading more than this (rad) starts with a turn in place
+    /// (pi or more: never).
+    pub turn_first: f64,
+    /// Yaw rate limit (rad/s): the pace of a turn in place.
+    pub yaw_rate: f64,
+    /// Yaw acceleration limit (rad/s^2).
+    pub yaw_accel: f64,
 }
 
 /// MISSION_STATE.
@@ -107,6 +127,13 @@ enum Then {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
     Idle,
+    /// Turning in place at `pos` until `until` (s), then the leg.
+    Turn {
+        pos: [f64; 3],
+        until: f64,
+        leg: Leg,
+        then: Then,
+    },
     Travel(Leg, Then),
     /// Flying a NAV_LOITER_TURNS's circles.
     Circle(Circle),
@@ -334,6 +361,18 @@ impl Executor {
         match self.phase {
             Phase::Idle => None,
             Phase::Done(pos) => Some(hold(pos, self.yaw)),
+            Phase::Turn {
+                pos,
+                until,
+                leg,
+                then,
+            } => {
+                if t < until {
+                    return Some(hold(pos, self.yaw));
+                }
+                self.phase = Phase::Travel(leg, then);
+                self.step(t, est)
+            }
             Phase::Travel(mut leg, then) => {
                 leg.advance(dt);
                 let (pos, vel, acc) = leg.target();

@@ -170,7 +170,7 @@ pub const SCHEME: [Entry; 2] = [
 /// in surge) takes a step's 100 m/s^2 within 0.1 s, where a limit of 100 would stretch
 /// every ramp to 1 s; a T200 vehicle (about 3 m/s^2) uses a few m/s^3.
 #[rustfmt::skip]
-pub const LIMITS: [Entry; 22] = [
+pub const LIMITS: [Entry; 23] = [
     at!(reference.bandwidth => "REF_BW", 0.01, 100.0, "rad/s", "bandwidth of the shaping"),
     at!(reference.max_speed_xy => "REF_VEL_XY", 1e-3, 100.0, "m/s", "horizontal speed limit")
         .capped(|l| l.top_speed_xy),
@@ -192,6 +192,7 @@ pub const LIMITS: [Entry; 22] = [
     at!(mission.speed => "WP_SPEED", 0.01, 10.0, "m/s", "speed along mission legs")
         .capped(|l| l.top_speed_xy),
     at!(mission.acceptance_radius => "WP_RADIUS", 0.01, 100.0, "m", "when an item gives none"),
+    at!(mission.turn_first => "WP_TURN_FIRST", 0.0, 180.0, "deg", "larger turns: in place first"),
     at!(mission.max_depth => "MIS_MAX_DEPTH", 0.1, 11_000.0, "m", "deepest mission point"),
     at!(mission.max_distance => "MIS_MAX_DIST", 1.0, 1e5, "m", "largest waypoint offset N, E"),
     at!(limits.max_depth => "DEPTH_MAX", 0.1, 11_000.0, "m", "deepest target of any mode"),
