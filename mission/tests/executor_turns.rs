@@ -95,3 +95,44 @@ fn turn_time_is_a_trapezoid_or_a_triangle() {
     // 0.1 rad never reaches the rate: 2 sqrt(0.1 / 0.5).
     assert!((turn_time(0.1, 0.5, 0.5) - 2.0 * 0.2f64.sqrt()).abs() < 1e-12);
 }
+
+#[test]
+fn a_speed_change_during_the_turn_is_the_leg_s() {
+    // DO_CHANGE_SPEED (Executor::set_speed) while turning in place: the leg after the
+    // turn flies at the new speed.
+    let h = 160f64.to_radians();
+    let items = vec![
+        wp(4.0, 0.0, 2.0),
+        wp(4.0 + 6.0 * h.cos(), 6.0 * h.sin(), 2.0),
+    ];
+    let mut e = Executor::new(
+        &Mission {
+            items,
+            opaque_id: 1,
+        },
+        None,
+        LIMITS,
+    );
+    e.set_heading(0.0);
+    e.start(0.0, [0.0; 3]);
+    let (mut pos, mut changed, mut top) = ([0.0; 3], false, 0.0f64);
+    for k in 1..=60_000 {
+        let Some(target) = e.step(k as f64 * 0.01, &pos) else {
+            break;
+        };
+        let at_first = (target.pos[0] - 4.0).abs() < 1e-6 && target.pos[1].abs() < 1e-6;
+        if at_first && !changed && target.yaw.is_some_and(|y| y > 2.0) {
+            e.set_speed(0.25, false);
+            changed = true;
+        }
+        if changed {
+            top = top.max(target.vel[0].hypot(target.vel[1]));
+        }
+        pos = target.pos;
+    }
+    assert!(changed, "no turn in place");
+    assert!(
+        top > 0.2 && top < 0.26,
+        "top speed {top} m/s after the change (0.5 before it)"
+    );
+}

@@ -37,6 +37,22 @@ pub struct Setpoint {
 }
 
 impl Setpoint {
+    /// A local NED target of position `pos` (m) alone: where a go-to flies.
+    pub fn position(pos: [f64; 3]) -> Self {
+        Setpoint {
+            local_ned: true,
+            used: SetpointUse {
+                pos: [true; 3],
+                ..Default::default()
+            },
+            pos,
+            vel: [0.0; 3],
+            acc: [0.0; 3],
+            yaw: 0.0,
+            yaw_rate: 0.0,
+        }
+    }
+
     /// True when a field the mask enables is NaN or infinite.
     pub fn has_non_finite(&self) -> bool {
         let u = &self.used;

@@ -13,7 +13,7 @@ use model::wrap_angle;
 
 use super::core::Autopilot;
 use super::denial::Denial;
-use super::io::{Dest, Global, GlobalSetpoint, LinkId, Out, Setpoint, SetpointUse, Severity};
+use super::io::{Dest, Global, GlobalSetpoint, LinkId, Out, Setpoint, Severity};
 use super::modes::FlightMode;
 use super::setpoint_check::{SetpointBounds, check_setpoint};
 use guidance::shaper::Target;
@@ -264,18 +264,7 @@ impl Autopilot {
             return Err(Denial::NotArmed);
         }
         let pos = self.place_about_origin(place, unsupported_frame)?;
-        let sp = Setpoint {
-            local_ned: true,
-            used: SetpointUse {
-                pos: [true; 3],
-                ..Default::default()
-            },
-            pos,
-            vel: [0.0; 3],
-            acc: [0.0; 3],
-            yaw: 0.0,
-            yaw_rate: 0.0,
-        };
+        let sp = Setpoint::position(pos);
         let t = self.vehicle_time();
         let targets = pos.map(|p| Some(Target::hold(p, t)));
         check_setpoint(&sp, &self.setpoint_bounds(), &targets).map_err(Denial::Target)?;
@@ -336,18 +325,7 @@ impl Autopilot {
             }
             _ => return Err(Denial::UnsupportedFrame(item.frame)),
         };
-        let sp = Setpoint {
-            local_ned: true,
-            used: SetpointUse {
-                pos: [true; 3],
-                ..Default::default()
-            },
-            pos,
-            vel: [0.0; 3],
-            acc: [0.0; 3],
-            yaw: 0.0,
-            yaw_rate: 0.0,
-        };
+        let sp = Setpoint::position(pos);
         self.position_target(&sp)
     }
 }

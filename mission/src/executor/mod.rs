@@ -245,7 +245,7 @@ impl Executor {
         }
         let limits = self.leg_limits();
         match &mut self.phase {
-            Phase::Travel(leg, _) => leg.set_limits(&limits),
+            Phase::Travel(leg, _) | Phase::Turn { leg, .. } => leg.set_limits(&limits),
             Phase::Circle(c) => c.set_limits(&limits),
             _ => {}
         }
