@@ -22,7 +22,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 MAX_LINES = 500
-CRATES = ["model", "guidance", "control", "mission", "link", "plant-sim", "autopilot", "research", "report"]
+CRATES = ["model", "guidance", "control", "navigation", "mission", "link", "plant-sim", "autopilot", "research", "report"]
 # The workspace crates `report` may use: mission files and items (and what they use).
 REPORT_MAY_USE = {"mission", "model", "guidance"}
 

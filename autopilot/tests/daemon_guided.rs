@@ -191,9 +191,21 @@ fn do_change_speed_in_auto_is_the_missions_speed() {
         AckResult::Accepted
     );
     r.run(8.0);
+    // Flown within what the thrust holds: the STATUSTEXT says at what.
+    let text = r
+        .texts()
+        .into_iter()
+        .find(|t| t.starts_with("Mission horizontal speed 0.8 m/s"))
+        .expect("said");
+    let flown: f64 = text
+        .split("flown at up to ")
+        .nth(1)
+        .and_then(|s| s.split(':').next())
+        .map_or(0.8, |s| s.parse().unwrap());
+    assert!(flown > 0.55 && flown <= 0.8, "{text}");
     assert!(
-        (speed(&r) - 0.8).abs() < 5e-3,
-        "the leg in progress: {}",
+        (speed(&r) - flown).abs() < 5e-3,
+        "the leg in progress: {} ({text})",
         speed(&r)
     );
     // REF_VEL_XY, GUIDED's speed, is not what changed.

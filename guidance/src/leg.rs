@@ -135,6 +135,11 @@ impl Leg {
         )
     }
 
+    /// Whether the leg goes up (toward the surface).
+    pub fn climbs(&self) -> bool {
+        self.dir[2] < 0.0
+    }
+
     /// Where the leg ends (m, NED).
     pub fn end(&self) -> [f64; 3] {
         let f = self.dir.map(|c| c * self.len);

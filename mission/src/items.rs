@@ -14,7 +14,7 @@ mod check;
 mod exact;
 mod kinds;
 
-pub use check::{Limits, Origin, check_mission};
+pub use check::{Limits, Origin, Reach, Unflyable, check_mission, check_reach};
 pub use kinds::{Command, Frame, MissionResult};
 
 /// A mission item as MISSION_ITEM_INT carries it. `x`, `y` are latitude and longitude

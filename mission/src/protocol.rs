@@ -43,7 +43,7 @@ use std::collections::VecDeque;
 use std::time::Duration;
 
 use crate::home::{HomeItem, Numbering, check_home, wire_seq};
-use crate::items::{Item, Limits, Mission, MissionResult, check_mission};
+use crate::items::{Item, Limits, Mission, MissionResult, check_mission, check_reach};
 
 mod messages;
 
@@ -324,10 +324,17 @@ impl Protocol {
         }
         let up = self.upload.take().expect("just used");
         match check_mission(&up.items, &self.limits) {
-            Ok(()) => {
-                self.commit(up.items);
-                self.ack(peer, MissionResult::Accepted, MissionType::Mission);
-            }
+            Ok(()) => match check_reach(&up.items, &self.limits) {
+                Ok(()) => {
+                    self.commit(up.items);
+                    self.ack(peer, MissionResult::Accepted, MissionType::Mission);
+                }
+                Err((i, why)) => {
+                    let seq = up.numbering.wire_seq(i);
+                    self.events.push_back(Event::Unflyable(why, seq));
+                    self.ack(peer, MissionResult::Error, MissionType::Mission);
+                }
+            },
             Err((i, e)) => {
                 let seq = up.numbering.wire_seq(i);
                 self.events.push_back(Event::UploadFailed(e, seq));

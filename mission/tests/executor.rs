@@ -6,6 +6,8 @@ use mission::Mission;
 use mission::executor::{Event, Executor, PathLimits, State};
 use mission::items::Item;
 
+mod limits;
+
 fn wp(x: f64, y: f64, z: f32, hold: f32) -> Item {
     Item {
         frame: 1,
@@ -29,18 +31,7 @@ fn cmd(command: u16, params: [f32; 4]) -> Item {
     }
 }
 
-const LIMITS: PathLimits = PathLimits {
-    speed_xy: 0.5,
-    speed_z: 0.25,
-    accel_xy: 0.3,
-    accel_z: 0.2,
-    jerk: 0.5,
-    bandwidth: 1.0,
-    radius: 0.2,
-    turn_first: std::f64::consts::PI,
-    yaw_rate: 0.5,
-    yaw_accel: 0.5,
-};
+const LIMITS: PathLimits = limits::PATH;
 
 struct Flight {
     events: Vec<Event>,

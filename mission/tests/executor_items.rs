@@ -7,18 +7,9 @@ use mission::Mission;
 use mission::executor::{Event, Executor, PathLimits, Target};
 use mission::items::{Item, Limits, MissionResult, check_mission};
 
-const LIMITS: PathLimits = PathLimits {
-    speed_xy: 0.5,
-    speed_z: 0.25,
-    accel_xy: 0.3,
-    accel_z: 0.2,
-    jerk: 0.5,
-    bandwidth: 1.0,
-    radius: 0.2,
-    turn_first: std::f64::consts::PI,
-    yaw_rate: 0.5,
-    yaw_accel: 0.5,
-};
+mod limits;
+
+const LIMITS: PathLimits = limits::PATH;
 
 /// An item in MAV_FRAME_LOCAL_NED at north `x`, east `y`, depth `z` (m).
 fn at(command: u16, x: f64, y: f64, z: f32, params: [f32; 4]) -> Item {
@@ -157,6 +148,7 @@ fn loiter_turns_and_land_are_checked_at_upload() {
         max_depth: 50.0,
         max_distance: 100.0,
         origin: None,
+        reach: mission::items::Reach::UNLIMITED,
     };
     let check = |it: Item| check_mission(&[it], &limits).map_err(|(_, r)| r);
     assert_eq!(check(at(18, 5.0, 0.0, 1.0, [1.0, 0.0, 2.0, 0.0])), Ok(()));

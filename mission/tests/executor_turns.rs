@@ -7,17 +7,11 @@ use mission::Mission;
 use mission::executor::{Executor, PathLimits, TURN_SETTLE, turn_time};
 use mission::items::Item;
 
+mod limits;
+
 const LIMITS: PathLimits = PathLimits {
-    speed_xy: 0.5,
-    speed_z: 0.25,
-    accel_xy: 0.3,
-    accel_z: 0.2,
-    jerk: 0.5,
-    bandwidth: 1.0,
-    radius: 0.2,
     turn_first: 0.5,
-    yaw_rate: 0.5,
-    yaw_accel: 0.5,
+    ..limits::PATH
 };
 
 /// A NAV_WAYPOINT in MAV_FRAME_LOCAL_NED at north `x`, east `y`, depth `z` (m).

@@ -1,5 +1,6 @@
 //! The simulated AUV: the model of Section 2 with the *true* parameters, thruster
-//! dynamics and faults, the disturbances of Section 5, sensor noise and the battery.
+//! dynamics and faults, the disturbances of Section 5, sensor noise, the battery and a
+//! realistic sensor suite (IMU, magnetometer, pressure, DVL, acoustic fixes).
 //!
 //! The physics ([`Plant`]) and the simulator protocol ([`session::Session`]) are pure:
 //! time comes in as arguments, randomness from a seeded RNG. [`server`] is the I/O edge
@@ -17,8 +18,10 @@ pub mod noise;
 pub mod plant;
 pub mod report;
 pub mod scenario;
+pub mod sensors;
 pub mod server;
 pub mod session;
+pub mod stats;
 
 pub use battery::{Battery, BatteryConfig, BatteryState};
 pub use disturbance::{Disturbance, DisturbanceConfig};

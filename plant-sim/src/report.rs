@@ -8,6 +8,7 @@ use std::time::Duration;
 use serde::Serialize;
 
 use crate::battery::BatteryState;
+use crate::sensors::SensorStats;
 use crate::session::{Mode, Session, Stats, TruthRow};
 
 /// Column names of the truth CSV.
@@ -126,6 +127,9 @@ pub struct Summary {
     pub final_nu: [f64; 4],
     /// Final battery state.
     pub final_battery: BatteryState,
+    /// What the sensor suite produced and sent (absent without `[sensors]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensors: Option<SensorStats>,
 }
 
 impl Summary {
@@ -165,6 +169,7 @@ impl Summary {
             final_eta: [state.eta[0], state.eta[1], state.eta[2], state.eta[3]],
             final_nu: [state.nu[0], state.nu[1], state.nu[2], state.nu[3]],
             final_battery: session.battery(),
+            sensors: session.sensors().map(|r| r.stats()),
         }
     }
 }

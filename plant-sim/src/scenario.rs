@@ -1,5 +1,6 @@
 //! Scenario files `config/scenarios/*.toml`: vehicle, frame, duration, initial state,
-//! disturbance, parameter uncertainty, noise, faults, sensor rate, battery.
+//! disturbance, parameter uncertainty, noise, faults, sensor rate, battery, and the
+//! realistic sensor suite (`[sensors]`, [`crate::sensors`]).
 
 use std::path::{Path, PathBuf};
 
@@ -8,6 +9,7 @@ use serde::Deserialize;
 use model::{Frame, FrameConfig, Problems, State, Vector4, Vehicle, VehicleConfig};
 
 use crate::battery::BatteryConfig;
+use crate::sensors::SensorsConfig;
 use crate::{Disturbance, DisturbanceConfig, Error, Fault, FaultConfig, NoiseConfig};
 
 /// The initial state table.
@@ -63,6 +65,9 @@ pub struct ScenarioConfig {
     /// The battery (absent: the defaults of [`BatteryConfig`]).
     #[serde(default)]
     pub battery: BatteryConfig,
+    /// The realistic sensor suite (absent: the ideal pose only, as always).
+    #[serde(default)]
+    pub sensors: Option<SensorsConfig>,
 }
 
 fn default_step() -> f64 {
@@ -101,6 +106,8 @@ pub struct Scenario {
     pub faults: Vec<Fault>,
     /// The battery.
     pub battery: BatteryConfig,
+    /// The realistic sensor suite, checked (None: the ideal pose only).
+    pub sensors: Option<SensorsConfig>,
 }
 
 impl Scenario {
@@ -181,6 +188,9 @@ impl ScenarioConfig {
         );
         self.noise.check(&mut p);
         self.battery.check(&mut p);
+        if let Some(s) = &self.sensors {
+            s.check(sensor_period, &mut p);
+        }
         let disturbance = self.disturbance.validate(&mut p);
         let faults = self
             .faults
@@ -205,6 +215,7 @@ impl ScenarioConfig {
             noise: self.noise,
             faults,
             battery: self.battery,
+            sensors: self.sensors.clone(),
         })
     }
 }

@@ -239,7 +239,15 @@ impl Io {
             if let Some(e) = battery.and_then(|b| self.send(&mut writer, &b).err()) {
                 warn!("send failed: {e}");
             }
-            while let Some(m) = session.poll_transmit(now) {
+            while let Some(r) = session.poll_sensor() {
+                if let Err(e) = self.send(&mut writer, &bridge::sensor_message(&r)) {
+                    warn!("send failed: {e}");
+                    break;
+                }
+            }
+            // Without the ideal pose, the HIL_SENSOR just sent is the lockstep message.
+            let ideal = session.ideal_pose();
+            while let Some(m) = session.poll_transmit(now).filter(|_| ideal) {
                 if let Err(e) = self.send(&mut writer, &bridge::odometry(&m)) {
                     warn!("send failed: {e}");
                     break;

@@ -38,11 +38,12 @@ use std::collections::VecDeque;
 use std::time::Duration;
 
 use model::Vector6;
-use serde::Serialize;
 
 use crate::battery::{Battery, BatteryState};
 use crate::glitch::{Glitches, SensorGlitch};
 pub use crate::measurement::Measurement;
+use crate::sensors::{Reading, Rig};
+pub use crate::stats::Stats;
 use crate::{Plant, Scenario, Sensor, Truth};
 
 /// How simulation time relates to wall time.
@@ -69,36 +70,6 @@ pub struct Controls {
     pub armed: bool,
     /// HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP was set.
     pub lockstep: bool,
-}
-
-/// What the session counted.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct Stats {
-    /// Client connections accepted.
-    pub connections: u64,
-    /// Client disconnections.
-    pub disconnections: u64,
-    /// Measurements sent (resends included).
-    pub measurements_sent: u64,
-    /// Measurements sent again (reconnection or lost datagram).
-    pub resends: u64,
-    /// Controls that answered a measurement (lockstep) or were applied (realtime).
-    pub controls_applied: u64,
-    /// Controls older than the latest measurement, ignored.
-    pub controls_stale: u64,
-    /// Controls received while no measurement was awaiting an answer, ignored.
-    pub controls_unsolicited: u64,
-    /// Controls received before the client's first HEARTBEAT, ignored.
-    pub controls_before_heartbeat: u64,
-    /// Controls without the lockstep flag while in lockstep (applied anyway).
-    pub controls_without_lockstep_flag: u64,
-    /// Realtime: sensor periods skipped because the process fell behind the wall clock.
-    pub periods_skipped: u64,
-    /// Paced lockstep: restarts of the pacing origin after falling more than
-    /// [`MAX_PACE_LAG`] behind the schedule.
-    pub pace_restarts: u64,
-    /// Battery states sent.
-    pub battery_sent: u64,
 }
 
 /// One instant of ground truth: the plant's and the battery's.
@@ -140,6 +111,8 @@ pub struct Session {
     /// Simulation time (us) at or after which the next battery state goes out.
     battery_next_us: u64,
     battery_out: Option<BatteryState>,
+    /// The realistic sensor suite (`[sensors]`), if any.
+    sensors: Option<Rig>,
     truth: VecDeque<TruthRow>,
     stats: Stats,
     finished: bool,
@@ -172,6 +145,15 @@ impl Session {
             .duration
             .map(|d| (d / scenario.sensor_period).round() as u64);
         let battery = Battery::new(&scenario.battery);
+        let mut sensors = scenario
+            .sensors
+            .as_ref()
+            .map(|c| Rig::new(c, period_us, seed));
+        if let Some(r) = &mut sensors {
+            r.sample(0, plant.state(), || {
+                plant.earth_acceleration(&Vector6::zeros())
+            });
+        }
         let mut truth = VecDeque::new();
         truth.push_back(TruthRow {
             plant: plant.truth(),
@@ -203,6 +185,7 @@ impl Session {
             battery,
             battery_next_us: 0,
             battery_out: None,
+            sensors,
             truth,
             stats: Stats::default(),
             finished: end_step == Some(0),
@@ -226,6 +209,9 @@ impl Session {
         self.awaiting = false;
         self.outbox = None;
         self.battery_out = None;
+        if let Some(r) = &mut self.sensors {
+            r.disconnect();
+        }
         self.release_at = None;
         self.pace = None;
         self.next_tick = None;
@@ -373,6 +359,12 @@ impl Session {
             plant: self.plant.truth(),
             battery: self.battery.state(),
         });
+        if let Some(r) = &mut self.sensors {
+            let plant = &self.plant;
+            r.sample(self.step * self.period_us, plant.state(), || {
+                plant.earth_acceleration(&cmd)
+            });
+        }
         self.latest = Measurement {
             time_usec: self.step * self.period_us,
             eta: self.sensor.measure(&self.plant.state().eta),
@@ -386,7 +378,11 @@ impl Session {
     }
 
     fn release(&mut self) {
-        if self.released_step != Some(self.step) {
+        let first = self.released_step != Some(self.step);
+        if let Some(r) = &mut self.sensors {
+            r.release(first);
+        }
+        if first {
             self.emitted = self.glitches.apply(&self.latest);
             self.released_step = Some(self.step);
             let t_us = self.step * self.period_us;
@@ -420,6 +416,23 @@ impl Session {
         let b = self.battery_out.take()?;
         self.stats.battery_sent += 1;
         Some(b)
+    }
+
+    /// The next sensor reading to send, if any ([`crate::sensors`]): poll them before
+    /// [`Session::poll_transmit`], whose measurement goes out after them.
+    pub fn poll_sensor(&mut self) -> Option<Reading> {
+        self.sensors.as_mut()?.poll()
+    }
+
+    /// Whether ODOMETRY is sent (no `[sensors]`, or `ideal_pose` on); otherwise the
+    /// sensors' HIL_SENSOR is the lockstep message.
+    pub fn ideal_pose(&self) -> bool {
+        self.sensors.as_ref().is_none_or(Rig::ideal_pose)
+    }
+
+    /// The sensor suite, if the scenario has one.
+    pub fn sensors(&self) -> Option<&Rig> {
+        self.sensors.as_ref()
     }
 
     /// Ground truth of each instant simulated since the last call (t = 0 first).

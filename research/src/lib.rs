@@ -8,6 +8,7 @@
 //! * [`campaign`]: Monte Carlo runs with thruster faults (binary `faults`);
 //! * [`missions`]: random missions through the daemon's core (binary `missions`);
 //! * [`pool`]: the runs spread over threads;
+//! * [`sensing`]: the campaign under realistic sensing (binary `sensing`);
 //! * [`progress`]: the progress bars of the long phases (stderr, a terminal only).
 
 pub mod campaign;
@@ -15,6 +16,7 @@ pub mod missions;
 pub mod paper;
 pub mod pool;
 pub mod progress;
+pub mod sensing;
 pub mod sim;
 
 /// Errors of the research crate.

@@ -112,6 +112,40 @@ pub struct ManualSection {
     pub timeout: f64,
 }
 
+/// `[pilot]`: what the sticks do where a mode holds the axis (STABILIZE's heading,
+/// ALT_HOLD's depth and heading, POSHOLD's every axis): they move its target at a
+/// bounded rate (`daemon::pilot`). Named and scaled as ArduSub's parameters
+/// (its `Parameters.cpp`), because QGroundControl shows ArduSub's metadata for this
+/// vehicle: cm/s, cm/s/s and PWM microseconds here, SI once inside.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PilotSection {
+    /// PILOT_SPEED_UP: the ascent rate at full throttle up (cm/s).
+    pub speed_up_cms: f64,
+    /// PILOT_SPEED_DN: the descent rate at full throttle down (cm/s); 0 is
+    /// PILOT_SPEED_UP's, as ArduSub's `get_pilot_speed_dn`.
+    pub speed_dn_cms: f64,
+    /// PILOT_SPEED: the horizontal speed at full surge or sway stick, POSHOLD (cm/s).
+    pub speed_cms: f64,
+    /// PILOT_ACCEL_Z: the acceleration of the stick's motion (cm/s/s), vertical and, as
+    /// ArduSub's POSHOLD takes it, horizontal.
+    pub accel_z_cmss: f64,
+    /// ACRO_YAW_P: the yaw rate at full yaw stick, in units of 45 deg/s (ArduSub: the
+    /// stick's 4500 cdeg times this, in cdeg/s).
+    pub acro_yaw_p: f64,
+    /// THR_DZ: the dead zone around the centre of the throttle (and, as ArduSub, the
+    /// surge and sway) sticks (PWM microseconds of ArduSub's 1100-1900 channels).
+    pub deadzone_us: f64,
+}
+
+impl PilotSection {
+    /// Metres in one of its centimetres.
+    pub const METRE_PER_CM: f64 = 0.01;
+    /// The yaw rate (rad/s) of one unit of ACRO_YAW_P at full stick: 45 deg/s, ArduSub's
+    /// yaw stick (an angle channel of 4500 cdeg) times ACRO_YAW_P in cdeg/s.
+    pub const YAW_RATE_PER_P: f64 = std::f64::consts::FRAC_PI_4;
+}
+
 /// What the GCS failsafe does.
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
@@ -183,6 +217,14 @@ pub struct TelemetrySection {
     pub battery_status: f64,
     /// HOME_POSITION.
     pub home_position: f64,
+    /// ESTIMATOR_STATUS: the navigator's flags, innovation ratios and accuracies (sent
+    /// once a sensor sample has come). Optional, 1 Hz by default.
+    #[serde(default = "default_estimator_status")]
+    pub estimator_status: f64,
+}
+
+fn default_estimator_status() -> f64 {
+    1.0
 }
 
 /// `[mission]`: what missions are checked against and flown with.
@@ -201,6 +243,12 @@ pub struct MissionSection {
     /// its start (180: never).
     #[serde(default = "default_turn_first")]
     pub turn_first: f64,
+    /// Each leg's speeds within what the thrust holds now (`daemon::limits::reach`:
+    /// the damping against the achievable wrench, the fault detector's estimates
+    /// included, less the acceleration and a reserve); false: the configured speeds
+    /// alone.
+    #[serde(default = "yes")]
+    pub reach: bool,
     /// Latitude and longitude (deg) of the local origin for global-frame items;
     /// SET_GPS_GLOBAL_ORIGIN changes it.
     #[serde(default)]
@@ -253,6 +301,8 @@ pub struct AutopilotConfig {
     pub setpoints: SetpointSection,
     /// Manual input.
     pub manual: ManualSection,
+    /// The sticks in the hold modes.
+    pub pilot: PilotSection,
     /// Failsafes.
     pub failsafe: FailsafeSection,
     /// Pre-arm checks.
@@ -273,6 +323,75 @@ pub struct AutopilotConfig {
     /// Which ground station owns the vehicle.
     #[serde(default)]
     pub gcs: GcsSection,
+    /// The sensor suite: the pose the loop flies on, the site's constants.
+    #[serde(default)]
+    pub sensing: SensingSection,
+}
+
+/// Which pose the control loop flies on (`[sensing] source`).
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Source {
+    /// The plant's ideal pose (ODOMETRY) when it sends one, else the navigator's fused
+    /// estimate: decided by the first lockstep tick (`daemon::sensing`).
+    #[default]
+    Auto,
+    /// ODOMETRY only; HIL_SENSOR is never answered (the sensors still feed the
+    /// navigator, whose status is reported).
+    Ideal,
+    /// The fused estimate, HIL_SENSOR the tick; ODOMETRY is counted and not flown.
+    Sensors,
+}
+
+impl Source {
+    /// The names, in [`Source`] order (the configuration's spelling).
+    pub const NAMES: [&'static str; 3] = ["auto", "ideal", "sensors"];
+}
+
+/// `[sensing]`: the sensor suite (IMU, magnetometer, pressure, DVL, acoustic fixes)
+/// through the navigation front end (`navigation` crate, `daemon::sensing`).
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(default, deny_unknown_fields)]
+pub struct SensingSection {
+    /// The pose the loop flies on.
+    pub source: Source,
+    /// Water density rho (kg/m^3): depth = (p - p_atm) / (rho g).
+    pub water_density: f64,
+    /// Atmospheric pressure at the surface p_atm (Pa).
+    pub atmospheric_pressure: f64,
+    /// The horizontal filter's velocity random walk (m^2/s^3): what the vehicle's own
+    /// accelerations change its velocity by between two DVL samples. The crate's
+    /// default (1e-3, 0.03 m/s per sqrt(s)) is a cruising vehicle's; one holding
+    /// station under thrust accelerates by up to about 0.7 m/s^2 (0.14 m/s in a 0.2 s
+    /// DVL period, `sqrt(q T)`), and with the default its DVL samples fail their gate,
+    /// the position is dead-reckoned on a stale velocity and the loop diverges.
+    pub velocity_noise: f64,
+}
+
+impl Default for SensingSection {
+    /// The navigation crate's environment (sea water, standard atmosphere), which is
+    /// plant-sim's too.
+    fn default() -> Self {
+        let e = navigation::Environment::default();
+        SensingSection {
+            source: Source::Auto,
+            water_density: e.water_density,
+            atmospheric_pressure: e.atmospheric_pressure,
+            velocity_noise: 0.1,
+        }
+    }
+}
+
+impl SensingSection {
+    /// The navigator's configuration: the crate's defaults (its filters, gates and
+    /// health bounds: docs/navigation.md) with this site and velocity noise.
+    pub fn nav_config(&self) -> navigation::NavConfig {
+        let mut c = navigation::NavConfig::default();
+        c.environment.water_density = self.water_density;
+        c.environment.atmospheric_pressure = self.atmospheric_pressure;
+        c.horizontal.velocity_noise = self.velocity_noise;
+        c
+    }
 }
 
 /// `[gcs]`: ground-station ownership, as ArduPilot's SYSID_MYGCS and SYSID_ENFORCE.
@@ -318,6 +437,7 @@ fn default_gcs() -> Vec<String> {
         "tcpin:127.0.0.1:5761,convention=px4".into(),
     ]
 }
+
 fn default_turn_first() -> f64 {
     30.0
 }

@@ -9,12 +9,16 @@
 //! * [`Rtl`] (`rtl.rs`): the return of mode RTL;
 //! * [`Outbox`] (`outbox.rs`): the output queue and the STATUSTEXT budget;
 //! * [`Services`] (`service_state.rs`): home, the clocks, the battery;
+//! * [`Sensing`] (`sensing.rs`): the navigation front end on the plant's sensor
+//!   suite, and which pose the loop flies on;
 //! * here: the mode, the parameters and settings, the telemetry scheduler, the loop
 //!   statistics, the last command's acknowledgement.
 //!
 //! Inputs: [`Autopilot::handle_measurement`] (the fast path: returns the plant's controls
-//! at once), `handle_gcs` (in `gcs.rs`), [`Autopilot::handle_timeout`]. Outputs:
-//! [`Autopilot::poll_transmit`], [`Autopilot::poll_persist`], [`Autopilot::poll_timeout`].
+//! at once), `handle_sensor_tick` (the same for a HIL_SENSOR), `handle_dvl`,
+//! `handle_fix` (in `step.rs`), `handle_gcs` (in `gcs.rs`), [`Autopilot::handle_timeout`].
+//! Outputs: [`Autopilot::poll_transmit`], [`Autopilot::poll_persist`],
+//! [`Autopilot::poll_timeout`], [`Autopilot::poll_plant`] (controls a timer released).
 //!
 //! Two clocks come in as arguments. `now` is wall time since start (a `Duration`):
 //! telemetry rates, the plant-link timeout and the GCS heartbeat timeout use it, because
@@ -28,6 +32,7 @@ use std::time::Duration;
 
 use guidance::Reference;
 use mission::Origin;
+use mission::executor::Reach;
 use model::{Vector4, Vector6, Vehicle};
 
 use control::ControlLoop;
@@ -36,7 +41,9 @@ use control::control_loop::Detection;
 use super::commands::CachedAck;
 use super::config::{DaemonConfig, GcsAction};
 use super::failsafe::Failsafes;
+use super::io::Actuation;
 use super::io::{Dest, Out, Severity, SystemState};
+use super::limits;
 use super::mission_state::{Missions, path_limits};
 use super::modes::FlightMode;
 use super::navigation::Navigation;
@@ -45,6 +52,8 @@ use super::ownership::Ownership;
 use super::param_store::ParamStore;
 use super::params::{Params, Settings};
 use super::rtl::Rtl;
+use super::sensing::Sensing;
+use super::sensing::status::SensingReport;
 use super::service_state::Services;
 use super::stats::{LoopReport, LoopStats};
 use super::targets::{Guidance, shaper_limits};
@@ -82,6 +91,11 @@ pub struct Autopilot {
     pub(super) outbox: Outbox,
     /// Home, clocks, the battery.
     pub(super) services: Services,
+    /// The navigator on the sensor suite, the source flown.
+    pub(super) sensing: Sensing,
+    /// Controls for the plant released by a timer (a first HIL_SENSOR answered once
+    /// the source is decided).
+    pub(super) plant_out: Option<Actuation>,
     pub(super) last_command: Option<CachedAck>,
     /// Wall time of the latest input (since start).
     pub(super) now: Duration,
@@ -118,7 +132,7 @@ impl Autopilot {
             ),
             guidance: Guidance::new(shaper_limits(&settings.reference)),
             failsafes: Failsafes::new(now),
-            missions: Missions::new(&settings, origin),
+            missions: Missions::new(&settings, origin, Reach::UNLIMITED),
             rtl: Rtl::default(),
             params,
             settings,
@@ -131,9 +145,12 @@ impl Autopilot {
             stats: LoopStats::default(),
             outbox: Outbox::default(),
             services: Services::new(cfg.file.battery),
+            sensing: Sensing::new(&cfg.file.sensing),
+            plant_out: None,
             last_command: None,
             now,
         };
+        ap.relimit();
         let defaults = ap.param_values();
         ap.param_store.start(defaults);
         ap
@@ -228,9 +245,33 @@ impl Autopilot {
         self.nav.retune(&s.active_spec(), s.gate);
         self.nav.set_detection(&s.fdi);
         self.guidance.set_limits(shaper_limits(&s.reference));
-        self.missions.set_limits(s);
-        self.rtl.set_limits(path_limits(s));
         self.services.set_battery_settings(s.battery);
+        self.relimit();
+    }
+
+    /// How fast legs can be flown now ([`limits::reach`]): the vehicle's damping
+    /// against the wrench the allocation achieves with the effectiveness it assumes,
+    /// at the reference's acceleration limits.
+    pub(super) fn reach(&self) -> Reach {
+        if !self.settings.mission.reach {
+            return Reach::UNLIMITED;
+        }
+        let r = &self.settings.reference;
+        limits::reach(
+            &self.vehicle,
+            &self.nav.axis_limits(),
+            r.max_accel_xy,
+            r.max_accel_z,
+        )
+    }
+
+    /// The mission's, the return's and GUIDED's legs follow the settings and the reach (after
+    /// new settings, and when the detector declares or clears a fault).
+    pub(super) fn relimit(&mut self) {
+        let reach = self.reach();
+        self.guidance.set_reach(reach);
+        self.missions.set_limits(&self.settings, reach);
+        self.rtl.set_limits(path_limits(&self.settings, reach));
     }
 
     /// The earliest wall-time deadline for [`Autopilot::handle_timeout`].
@@ -247,6 +288,7 @@ impl Autopilot {
             self.gcs_deadline(),
             self.missions.poll_timeout(),
             self.services.poll_timeout(),
+            self.sensing.poll_timeout(),
         ]
         .into_iter()
         .flatten()
@@ -259,9 +301,13 @@ impl Autopilot {
             .gcs_deadline(f.gcs_enable, self.mode.needs_gcs(), f.gcs_timeout)
     }
 
-    /// Timers: mission transfers, plant-link loss, GCS heartbeat loss, telemetry.
+    /// Timers: the sensing source's decision, mission transfers, plant-link loss, GCS
+    /// heartbeat loss, telemetry.
     pub fn handle_timeout(&mut self, now: Duration) {
         self.now = now;
+        if let Some(time_usec) = self.sensing.handle_timeout(now) {
+            self.plant_out = self.answer_tick(time_usec, now);
+        }
         if self.services.poll_timeout().is_some_and(|d| now >= d) {
             self.battery_tick(now);
         }
@@ -310,10 +356,32 @@ impl Autopilot {
         }
     }
 
-    /// Whether the estimate passes the pre-arm check.
+    /// Whether the estimate passes the pre-arm check: converged on the measurements,
+    /// and, flying on the fused estimate, the navigator healthy.
     pub fn estimate_converged(&self) -> bool {
         self.nav
             .estimate_converged(self.settings.arming.converge_time)
+            && self.sensing.prearm_ok()
+    }
+
+    /// Controls for the plant that a timer released (see `plant_out`).
+    pub fn poll_plant(&mut self) -> Option<Actuation> {
+        self.plant_out.take()
+    }
+
+    /// Whether the loop flies on the fused estimate (HIL_SENSOR is the tick).
+    pub fn flies_sensor_ticks(&self) -> bool {
+        self.sensing.flying() == super::sensing::Flying::Fused
+    }
+
+    /// Whether an ODOMETRY would be flown (the ideal pose, or not decided yet).
+    pub fn flies_odometry(&self) -> bool {
+        self.sensing.flying() != super::sensing::Flying::Fused
+    }
+
+    /// What the sensor suite's side counted so far.
+    pub fn sensing_report(&self) -> SensingReport {
+        self.sensing.report()
     }
 
     /// Enters `mode` at vehicle time t (s): the reference restarts from the estimate,

@@ -1,5 +1,6 @@
 //! Thruster faults in the daemon: the detector in the loop, its declarations as
-//! STATUSTEXT, reallocation over the healthy part, the wrench limits that follow.
+//! STATUSTEXT, reallocation over the healthy part, the wrench limits that follow, and
+//! the mission's leg speeds that follow them (said after each declaration).
 
 use model::Vector6;
 
@@ -61,6 +62,7 @@ impl Autopilot {
         self.settings.fdi.reset = false;
         let was = self.fault_active();
         self.nav.reset_faults();
+        self.relimit();
         if was {
             self.say(
                 Severity::Notice,
@@ -72,9 +74,22 @@ impl Autopilot {
     /// The detector's declarations of the last step, as STATUSTEXT; the wrench limits
     /// follow the allocation.
     pub(super) fn report_faults(&mut self) {
+        let mut declared = false;
         while let Some(d) = self.nav.poll_fault() {
             let (severity, text) = text(&d);
             self.say(severity, text);
+            declared = true;
+        }
+        if declared {
+            self.relimit();
+            let r = self.reach();
+            let text = format!(
+                "Legs now up to {:.2} m/s, climb {:.2}, descent {:.2}",
+                r.xy.min(self.settings.mission.speed),
+                r.up.min(self.settings.reference.max_speed_z),
+                r.down.min(self.settings.reference.max_speed_z),
+            );
+            self.say(Severity::Info, text);
         }
     }
 }

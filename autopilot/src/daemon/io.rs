@@ -12,6 +12,8 @@ pub use super::battery::BatteryReading;
 use super::commands::{AckResult, CommandId, CommandRequest};
 use super::modes::FlightMode;
 use super::params::{ParamErrorCode, ParamType};
+pub use super::sensing::input::{DvlInput, FixInput, SensorTick};
+pub use super::sensing::status::{EstimatorReport, SuiteHealth};
 pub use super::setpoint_input::{GlobalSetpoint, Setpoint, SetpointUse};
 
 /// Identifies a ground-station link (assigned by the I/O layer).
@@ -26,7 +28,8 @@ pub enum Dest {
     Link(LinkId),
 }
 
-/// A measurement from the plant (ODOMETRY), checked.
+/// A measurement from the plant (ODOMETRY, or the fused estimate at a HIL_SENSOR
+/// tick), checked.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Measurement {
     /// Sensor time (us): the plant's simulation time in lockstep.
@@ -225,7 +228,11 @@ pub enum Out {
         prearm_ok: bool,
         /// The plant's battery, once reported, and whether it is healthy.
         battery: Option<(BatteryReading, bool)>,
+        /// The sensor suite's bits (none present without one).
+        sensors: SuiteHealth,
     },
+    /// ESTIMATOR_STATUS: the navigator's state.
+    EstimatorStatus(EstimatorReport),
     /// ATTITUDE (roll = pitch = 0).
     Attitude {
         /// Vehicle time (ms).

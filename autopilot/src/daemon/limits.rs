@@ -17,8 +17,9 @@
 use model::{Frame, Problems, Vector4, Vehicle};
 
 use control::alloc::Allocator;
+use mission::executor::Reach;
 
-use super::config::{MissionSection, ReferenceSection};
+use super::config::{MissionSection, PilotSection, ReferenceSection};
 
 /// Achievable body wrench per axis x, y, z, psi (most negative, most positive; N, N m),
 /// one axis at a time, with the effectiveness `allocator` assumes.
@@ -81,21 +82,55 @@ pub fn top_speeds(vehicle: &Vehicle, wrench: &[(f64, f64); 4]) -> [f64; 4] {
     })
 }
 
-/// Checks the configured speeds against the top speeds of `vehicle` on `frame`.
+/// Share of an axis's achievable thrust the reach keeps out of the steady motion and
+/// the acceleration, for the feedback: disturbances and model error.
+pub const RESERVE: f64 = 0.2;
+
+/// How fast legs can be flown (m/s) by `vehicle` with the achievable body wrench
+/// `wrench` (most negative, most positive; N, N m; the fault detector's effectiveness
+/// included) at the acceleration limits `accel_xy`, `accel_z` (m/s^2): per direction
+/// the speed at which the damping takes `(1 - RESERVE)` of the thrust that way, less
+/// what the acceleration needs (`m a`, added mass included). Horizontally it is surge
+/// forward (legs are flown heading along the track); vertically climbing and
+/// descending apart, with the weight in water (P - B) for or against. Zero when even
+/// the acceleration takes more than that thrust.
+pub fn reach(vehicle: &Vehicle, wrench: &[(f64, f64); 4], accel_xy: f64, accel_z: f64) -> Reach {
+    let w = vehicle.weight_minus_buoyancy;
+    let speed = |i: usize, thrust: f64, accel: f64| {
+        let force = (1.0 - RESERVE) * thrust - vehicle.inertia[i] * accel;
+        terminal_speed(vehicle.linear[i], vehicle.quadratic[i], force)
+    };
+    Reach {
+        xy: speed(0, wrench[0].1, accel_xy),
+        // Up is negative z: the most negative heave force, less the weight.
+        up: speed(2, -wrench[2].0 - w, accel_z),
+        down: speed(2, wrench[2].1 + w, accel_z),
+    }
+}
+
+/// Checks the configured speeds (the reference's, the mission's, the pilot's) against the
+/// top speeds of `vehicle` on `frame`.
 pub fn check_speeds(
     p: &mut Problems,
     vehicle: &Vehicle,
     frame: &Frame,
     r: &ReferenceSection,
     m: &MissionSection,
+    pilot: &PilotSection,
 ) {
     let top = top_speeds(vehicle, &axis_limits(&Allocator::new(frame)));
     let xy = top[0].max(top[1]);
+    let cm = PilotSection::METRE_PER_CM;
+    let yaw = PilotSection::YAW_RATE_PER_P;
     for (f, v, max) in [
         ("reference.max_speed_xy", r.max_speed_xy, xy),
         ("mission.speed", m.speed, xy),
         ("reference.max_speed_z", r.max_speed_z, top[2]),
         ("reference.max_yaw_rate", r.max_yaw_rate, top[3]),
+        ("pilot.speed_up_cms", pilot.speed_up_cms * cm, top[2]),
+        ("pilot.speed_dn_cms", pilot.speed_dn_cms * cm, top[2]),
+        ("pilot.speed_cms", pilot.speed_cms * cm, xy),
+        ("pilot.acro_yaw_p", pilot.acro_yaw_p * yaw, top[3]),
     ] {
         p.check(
             v <= max,
@@ -116,5 +151,32 @@ mod tests {
         assert_eq!(terminal_speed(10.0, 0.0, 5.0), 0.5);
         assert_eq!(terminal_speed(0.0, 0.0, 5.0), f64::INFINITY);
         assert_eq!(terminal_speed(10.0, 1.0, -5.0), 0.0);
+    }
+
+    #[test]
+    fn the_reach_leaves_the_reserve_and_the_acceleration() {
+        let vehicle = Vehicle {
+            inertia: Vector4::new(58.0, 60.0, 94.0, 11.6),
+            linear: Vector4::new(15.2, 0.0, 128.1, 0.0),
+            quadratic: Vector4::new(156.4, 858.1, 737.5, 88.4),
+            weight_minus_buoyancy: 2.87,
+        };
+        let wrench = [
+            (-90.0, 114.0),
+            (-114.0, 114.0),
+            (-80.4, 103.0),
+            (-20.0, 20.0),
+        ];
+        let r = reach(&vehicle, &wrench, 0.3, 0.2);
+        let drag = |i: usize, v: f64| vehicle.linear[i] * v + vehicle.quadratic[i] * v * v;
+        assert!((drag(0, r.xy) - (0.8 * 114.0 - 58.0 * 0.3)).abs() < 1e-9);
+        assert!((drag(2, r.up) - (0.8 * (80.4 - 2.87) - 94.0 * 0.2)).abs() < 1e-9);
+        assert!((drag(2, r.down) - (0.8 * (103.0 + 2.87) - 94.0 * 0.2)).abs() < 1e-9);
+        assert!(r.up < r.down, "{r:?}: the weight is against a climb");
+        // Half the upward thrust lost: a slower climb; none left: no climb.
+        let weak = [wrench[0], wrench[1], (-40.2, 103.0), wrench[3]];
+        assert!(reach(&vehicle, &weak, 0.3, 0.2).up < r.up);
+        let dead = [wrench[0], wrench[1], (0.0, 103.0), wrench[3]];
+        assert_eq!(reach(&vehicle, &dead, 0.3, 0.2).up, 0.0);
     }
 }

@@ -18,7 +18,8 @@
 
 use std::time::Duration;
 
-use mission::executor::{Event as ExecEvent, Executor, PathLimits, Target};
+use guidance::leg::LegLimits;
+use mission::executor::{Event as ExecEvent, Executor, PathLimits, Reach, Target};
 use mission::home::{stored_seq, wire_seq};
 use mission::items::{Item, Limits, MissionResult};
 use mission::protocol::{Event, In, Out, Peer, Protocol};
@@ -37,32 +38,38 @@ pub struct Stored {
     pub origin: Option<Origin>,
 }
 
-/// What uploads are checked against with `settings` and `origin`: the deepest point is
-/// min(MIS_MAX_DEPTH, DEPTH_MAX) (m), the farthest MIS_MAX_DIST (m).
-pub fn upload_limits(settings: &Settings, origin: Option<Origin>) -> Limits {
+/// What uploads are checked against with `settings`, `origin` and `reach`: the deepest
+/// point is min(MIS_MAX_DEPTH, DEPTH_MAX) (m), the farthest MIS_MAX_DIST (m), and no
+/// leg goes where the vehicle cannot move.
+pub fn upload_limits(settings: &Settings, origin: Option<Origin>, reach: Reach) -> Limits {
     Limits {
         max_depth: settings.mission.max_depth.min(settings.limits.max_depth),
         max_distance: settings.mission.max_distance,
         origin,
+        reach,
     }
 }
 
 /// What missions are flown with: WP_SPEED (m/s) horizontally, the reference limits
 /// otherwise, WP_RADIUS (m) to reach an item that gives no radius, WP_TURN_FIRST (deg)
-/// the largest heading change flown while translating.
-pub fn path_limits(settings: &Settings) -> PathLimits {
+/// the largest heading change flown while translating, each leg's speeds within
+/// `reach`, what the thrust the vehicle has now holds ([`super::limits::reach`]).
+pub fn path_limits(settings: &Settings, reach: Reach) -> PathLimits {
     let r = &settings.reference;
     PathLimits {
-        speed_xy: settings.mission.speed,
-        speed_z: r.max_speed_z,
-        accel_xy: r.max_accel_xy,
-        accel_z: r.max_accel_z,
-        jerk: r.max_jerk,
-        bandwidth: r.bandwidth,
+        leg: LegLimits {
+            speed_xy: settings.mission.speed,
+            speed_z: r.max_speed_z,
+            accel_xy: r.max_accel_xy,
+            accel_z: r.max_accel_z,
+            jerk: r.max_jerk,
+            bandwidth: r.bandwidth,
+        },
         radius: settings.mission.acceptance_radius,
         turn_first: settings.mission.turn_first.to_radians(),
         yaw_rate: r.max_yaw_rate,
         yaw_accel: r.max_yaw_accel,
+        reach,
     }
 }
 
@@ -84,13 +91,15 @@ pub struct Missions {
     held: Vec<(Peer, Out)>,
     /// Held answers released by the write's outcome, sent before anything new.
     released: std::collections::VecDeque<(Peer, Out)>,
+    /// What the thrust holds: every leg's speeds stay within it.
+    reach: Reach,
 }
 
 impl Missions {
-    /// No mission, the configured `origin`.
-    pub(super) fn new(settings: &Settings, origin: Option<Origin>) -> Self {
+    /// No mission, the configured `origin`, legs flown within `reach`.
+    pub(super) fn new(settings: &Settings, origin: Option<Origin>, reach: Reach) -> Self {
         Missions {
-            protocol: Protocol::new(Mission::default(), upload_limits(settings, origin)),
+            protocol: Protocol::new(Mission::default(), upload_limits(settings, origin, reach)),
             exec: None,
             origin,
             home: None,
@@ -102,6 +111,7 @@ impl Missions {
             },
             held: Vec::new(),
             released: Default::default(),
+            reach,
         }
     }
 
@@ -127,12 +137,14 @@ impl Missions {
         self.exec.is_some()
     }
 
-    /// New settings: new upload and path limits.
-    pub(super) fn set_limits(&mut self, settings: &Settings) {
+    /// New settings or a new `reach` (a fault declared or cleared): new upload and
+    /// path limits, the leg in progress's included.
+    pub(super) fn set_limits(&mut self, settings: &Settings, reach: Reach) {
+        self.reach = reach;
         self.protocol
-            .set_limits(upload_limits(settings, self.origin));
+            .set_limits(upload_limits(settings, self.origin, self.reach));
         if let Some(e) = &mut self.exec {
-            e.set_limits(path_limits(settings));
+            e.set_limits(path_limits(settings, self.reach));
         }
     }
 
@@ -195,8 +207,10 @@ impl Missions {
             self.origin = durable.origin;
             // What was on disk passed these checks when it was stored.
             if self.restore(durable, settings).is_err() {
-                self.protocol =
-                    Protocol::new(Mission::default(), upload_limits(settings, self.origin));
+                self.protocol = Protocol::new(
+                    Mission::default(),
+                    upload_limits(settings, self.origin, self.reach),
+                );
                 self.protocol.set_home(self.home);
                 self.exec = None;
             }
@@ -221,7 +235,8 @@ impl Missions {
     pub(super) fn replaced(&mut self, settings: &Settings) -> (usize, u32) {
         let m = self.protocol.mission();
         let (n, id) = (m.items.len(), m.opaque_id);
-        self.exec = (n > 0).then(|| Executor::new(m, self.origin, path_limits(settings)));
+        self.exec =
+            (n > 0).then(|| Executor::new(m, self.origin, path_limits(settings, self.reach)));
         self.dirty = true;
         (n, id)
     }
@@ -241,11 +256,11 @@ impl Missions {
             self.origin = origin;
         }
         self.protocol
-            .set_limits(upload_limits(settings, self.origin));
+            .set_limits(upload_limits(settings, self.origin, self.reach));
         if let Err((seq, result)) = self.protocol.load(items) {
             self.origin = keep;
             self.protocol
-                .set_limits(upload_limits(settings, self.origin));
+                .set_limits(upload_limits(settings, self.origin, self.reach));
             return Err(Denial::BadItem { seq, result });
         }
         Ok(())
@@ -263,11 +278,11 @@ impl Missions {
         current: &Settings,
     ) -> Result<(), String> {
         let items = &self.protocol.mission().items;
-        let now = upload_limits(current, self.origin);
+        let now = upload_limits(current, self.origin, self.reach);
         if mission::items::check_mission(items, &now).is_err() {
             return Ok(());
         }
-        let limits = upload_limits(settings, origin);
+        let limits = upload_limits(settings, origin, self.reach);
         mission::items::check_mission(items, &limits).map_err(|(i, result)| {
             format!(
                 "item {} of the stored mission would be {result:?}",
@@ -279,7 +294,7 @@ impl Missions {
     /// Restores a persisted mission with its id and origin (the current origin when it
     /// has none), checked as an upload is, an error naming the item's wire sequence.
     pub(super) fn restore(&mut self, stored: Stored, settings: &Settings) -> Result<(), Denial> {
-        let limits = upload_limits(settings, stored.origin.or(self.origin));
+        let limits = upload_limits(settings, stored.origin.or(self.origin), self.reach);
         mission::items::check_mission(&stored.mission.items, &limits).map_err(|(i, result)| {
             Denial::BadItem {
                 seq: wire_seq(i),
@@ -294,8 +309,8 @@ impl Missions {
         self.protocol = Protocol::new(stored.mission, limits);
         self.protocol.set_home(self.home);
         let m = self.protocol.mission();
-        self.exec =
-            (!m.items.is_empty()).then(|| Executor::new(m, self.origin, path_limits(settings)));
+        self.exec = (!m.items.is_empty())
+            .then(|| Executor::new(m, self.origin, path_limits(settings, self.reach)));
         Ok(())
     }
 
@@ -318,7 +333,7 @@ impl Missions {
         }
         self.origin = Some(origin);
         self.protocol
-            .set_limits(upload_limits(settings, self.origin));
+            .set_limits(upload_limits(settings, self.origin, self.reach));
         self.dirty = true;
         let global = self
             .protocol
@@ -328,7 +343,11 @@ impl Missions {
             .any(|it| mission::items::Frame::from_id(it.frame).is_some_and(|f| f.is_global()));
         if global {
             let m = self.protocol.mission();
-            self.exec = Some(Executor::new(m, self.origin, path_limits(settings)));
+            self.exec = Some(Executor::new(
+                m,
+                self.origin,
+                path_limits(settings, self.reach),
+            ));
         }
         Some(global)
     }
@@ -380,7 +399,11 @@ impl Missions {
             Some(i) => (i, reset),
         };
         if reset {
-            *exec = Executor::new(self.protocol.mission(), self.origin, path_limits(settings));
+            *exec = Executor::new(
+                self.protocol.mission(),
+                self.origin,
+                path_limits(settings, self.reach),
+            );
             if flying {
                 exec.start(t, pos);
             }

@@ -64,6 +64,12 @@ impl Autopilot {
                         ),
                     );
                 }
+                Event::Unflyable(why, seq) => {
+                    self.say(
+                        Severity::Warning,
+                        format!("Mission refused: item {seq}: {why}; previous mission kept"),
+                    );
+                }
             }
         }
         while let Some((peer, msg)) = self.missions.poll_transmit() {
@@ -267,7 +273,8 @@ impl Autopilot {
         };
         if self.failsafes.armed() {
             let pos = self.reference_position();
-            self.rtl.start(t, pos, home, path_limits(&self.settings));
+            let limits = path_limits(&self.settings, self.reach());
+            self.rtl.start(t, pos, home, limits);
         }
     }
 

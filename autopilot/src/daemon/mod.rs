@@ -8,13 +8,17 @@
 //!   their invariants, and do not know the `Autopilot`:
 //!   * [`navigation`]: the control loop, the measurement gate, the measurement times,
 //!     the convergence check, the last outputs;
-//!   * [`targets`]: the reference shaper, the setpoint stream, the sticks;
+//!   * [`targets`]: the reference shaper, the setpoint stream, the sticks; [`pilot`]:
+//!     the sticks moving the hold modes' targets at bounded rates;
 //!   * [`failsafe`]: armed, EMERGENCY, the plant-link and GCS-heartbeat failsafes;
 //!   * [`mission_state`]: the mission protocol, the executor, the origin;
 //!   * [`rtl`]: the return of mode RTL, apart from the mission;
 //!   * [`outbox`]: the output queue and the STATUSTEXT budget;
 //!   * [`service_state`]: home, the clocks and the battery (its failsafe is
 //!     [`battery`]'s);
+//!   * [`sensing`]: the navigation front end (`navigation::Navigator`) on the plant's
+//!     sensor suite, and which pose the loop flies on (the ideal ODOMETRY or the fused
+//!     estimate); its readings as decoded (`sensing::input`) and its reports;
 //! * [`step`], [`gcs`], [`setpoints`], [`missions`], [`streams`], [`integrity`],
 //!   [`faults`], [`services`]: the [`Autopilot`]'s `impl` blocks, the handlers that
 //!   route one input through the sub-states; [`denial`]: why a request is refused; [`setpoint_check`]:
@@ -55,10 +59,12 @@ pub mod param_store;
 pub mod parameters;
 pub mod params;
 pub mod persist;
+pub mod pilot;
 pub mod plant;
 pub mod realtime;
 pub mod rtl;
 pub mod run;
+pub mod sensing;
 pub mod service_state;
 pub mod services;
 pub mod setpoint_check;

@@ -6,9 +6,12 @@
 /// A flight mode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FlightMode {
-    /// Heading held, the rest from MANUAL_CONTROL.
+    /// Heading held, turned by the yaw stick at a bounded rate (ACRO_YAW_P); surge,
+    /// sway and heave from MANUAL_CONTROL as a body wrench (ArduSub's STABILIZE).
     Stabilize,
-    /// Depth and heading held by FADSC, horizontal from MANUAL_CONTROL.
+    /// Depth and heading held by FADSC, moved by the throttle (PILOT_SPEED_UP/DN) and
+    /// yaw sticks at bounded rates; surge and sway from MANUAL_CONTROL as a body wrench
+    /// (ArduSub's ALT_HOLD).
     AltHold,
     /// Mission (the missions issue; refused until then).
     Auto,
@@ -24,14 +27,16 @@ pub enum FlightMode {
     Rtl,
     /// Ascend to z = 0 and hold.
     Surface,
-    /// x, y, z and psi held.
+    /// x, y, z and psi held; the surge and sway sticks move the horizontal target in
+    /// the body frame turned by the heading (PILOT_SPEED), throttle and yaw as in
+    /// ALT_HOLD (ArduSub's POSHOLD).
     PosHold,
     /// MANUAL_CONTROL axes to the body wrench, no feedback.
     Manual,
 }
 
 /// Which channels (x, y, z, psi) the controller holds in a mode; the others come from
-/// the sticks.
+/// the sticks as a body wrench.
 pub type Channels = [bool; 4];
 
 impl FlightMode {
@@ -94,6 +99,23 @@ impl FlightMode {
         }
     }
 
+    /// Channels held whose target the sticks move at a bounded rate
+    /// (`daemon::pilot`), as an ArduSub pilot flies them: STABILIZE's heading,
+    /// ALT_HOLD's depth and heading, POSHOLD's every axis. A subset of
+    /// [`Self::controlled`]; the missions, GUIDED, RTL and SURFACE ignore the sticks.
+    pub fn piloted(self) -> Channels {
+        match self {
+            FlightMode::Stabilize => [false, false, false, true],
+            FlightMode::AltHold => [false, false, true, true],
+            FlightMode::PosHold => [true; 4],
+            FlightMode::Manual
+            | FlightMode::Auto
+            | FlightMode::Guided
+            | FlightMode::Rtl
+            | FlightMode::Surface => [false; 4],
+        }
+    }
+
     /// Whether the mode depends on a ground station (sticks or setpoints), so that
     /// losing the GCS heartbeat triggers the failsafe (AUTO, RTL, SURFACE and POSHOLD
     /// fly on their own).
@@ -119,5 +141,13 @@ mod tests {
         assert_eq!(FlightMode::from_custom_mode(6), Some(FlightMode::Rtl));
         let numbers = FlightMode::ALL.map(FlightMode::custom_mode);
         assert!(numbers.windows(2).all(|w| w[0] < w[1]), "by number");
+    }
+
+    #[test]
+    fn the_sticks_move_only_held_channels() {
+        for m in FlightMode::ALL {
+            let (held, piloted) = (m.controlled(), m.piloted());
+            assert!((0..4).all(|i| !piloted[i] || held[i]), "{m:?}");
+        }
     }
 }

@@ -54,18 +54,23 @@ impl Rtl {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use guidance::leg::LegLimits;
+    use mission::executor::Reach;
 
     const LIMITS: PathLimits = PathLimits {
-        speed_xy: 0.5,
-        speed_z: 0.25,
-        accel_xy: 0.3,
-        accel_z: 0.2,
-        jerk: 0.5,
-        bandwidth: 1.0,
+        leg: LegLimits {
+            speed_xy: 0.5,
+            speed_z: 0.25,
+            accel_xy: 0.3,
+            accel_z: 0.2,
+            jerk: 0.5,
+            bandwidth: 1.0,
+        },
         radius: 0.2,
         turn_first: std::f64::consts::PI,
         yaw_rate: 0.5,
         yaw_accel: 0.5,
+        reach: Reach::UNLIMITED,
     };
 
     #[test]

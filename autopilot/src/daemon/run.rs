@@ -17,7 +17,7 @@ use tracing::{info, warn};
 
 use super::config::DaemonConfig;
 use super::core::Autopilot;
-use super::io::{Dest, LinkId, Out};
+use super::io::{Actuation, Dest, LinkId, Out};
 use super::link_guard::Signer;
 use super::link_spec::GcsLink;
 use super::links::{self, Ids, Inbound};
@@ -27,9 +27,12 @@ use super::signing::Counters;
 use super::stats::LoopReport;
 use super::tlog::{Tlog, TlogLimits};
 use super::wire::outbound::Frame;
-use super::wire::{self, Convention, inbound, outbound, raw, station};
+use super::wire::{self, Convention, inbound, outbound, raw, sensors, station};
 
 mod clocked;
+mod restore;
+
+use restore::{restore_mission, restore_params};
 
 /// How the daemon runs (command-line overrides of the configuration).
 #[derive(Debug, Clone)]
@@ -197,6 +200,7 @@ pub async fn run(
             _ = tokio::time::sleep_until(wake) => {}
         }
         d.after_event();
+        d.flush_plant().await;
     }
     stop(d, &opts, &signer).await
 }
@@ -219,10 +223,23 @@ impl Daemon {
         tokio::time::Instant::from_std(self.start + deadline)
     }
 
-    /// What the plant link brings: a measurement is answered at once.
+    /// What the plant link brings: a measurement (ODOMETRY, or a HIL_SENSOR tick) is
+    /// answered at once; the DVL and the fixes go to the navigator.
     async fn on_plant(&mut self, ev: PlantEvent) {
         let o = match ev {
             PlantEvent::Message(MavMessage::ODOMETRY(o)) => o,
+            PlantEvent::Message(MavMessage::HIL_SENSOR(h)) => {
+                let received = Instant::now();
+                let tick = sensors::tick(&h);
+                let act = self.ap.handle_sensor_tick(&tick, self.start.elapsed());
+                return self.answer(act, received).await;
+            }
+            PlantEvent::Message(MavMessage::VISION_SPEED_ESTIMATE(v)) => {
+                return self.ap.handle_dvl(&sensors::dvl(&v), self.start.elapsed());
+            }
+            PlantEvent::Message(MavMessage::GPS_INPUT(g)) => {
+                return self.ap.handle_fix(&sensors::fix(&g), self.start.elapsed());
+            }
             PlantEvent::Message(MavMessage::BATTERY_STATUS(b)) => {
                 let now = self.start.elapsed();
                 return self.ap.handle_battery(&station::battery(&b), now);
@@ -238,10 +255,23 @@ impl Daemon {
             Ok(m) => self.ap.handle_measurement(&m, self.start.elapsed()),
             Err(e) => self.ap.handle_bad_measurement(e, o.time_usec),
         };
+        self.answer(act, received).await;
+    }
+
+    /// Controls for a measurement or a tick received at `received`, if it is answered.
+    async fn answer(&mut self, act: Option<Actuation>, received: Instant) {
         let Some(act) = act else { return };
         let frame = self.enc.frame(None, &outbound::actuator_controls(&act));
         self.plant.write(&frame).await;
         self.record_step(received);
+    }
+
+    /// Controls a timer of the core released (a first tick, once the source is
+    /// decided).
+    async fn flush_plant(&mut self) {
+        if let Some(act) = self.ap.poll_plant() {
+            self.answer(Some(act), Instant::now()).await;
+        }
     }
 
     /// The loop's latency (measurement in, controls out) and, when not in lockstep,
@@ -375,6 +405,7 @@ impl Daemon {
         if let Some(p) = &opts.stats {
             let mut stats = serde_json::to_value(report)?;
             stats["signing"] = serde_json::to_value(signing)?;
+            stats["sensing"] = serde_json::to_value(self.ap.sensing_report())?;
             let json = serde_json::to_string_pretty(&stats)? + "\n";
             persist::write_atomic(p, json.as_bytes())?;
         }
@@ -389,54 +420,6 @@ fn heartbeat() -> MavMessage {
         mavlink_version: 3,
         ..Default::default()
     })
-}
-
-/// The persisted parameters (a file that cannot be read is reported and ignored).
-fn restore_params(ap: &mut Autopilot, opts: &Options) {
-    match persist::load_params(&opts.state_dir) {
-        Ok(values) => {
-            let refused = ap.load_params(&values);
-            if !values.is_empty() {
-                info!(
-                    "parameters restored from {} ({} values{})",
-                    persist::params_file(&opts.state_dir).display(),
-                    values.len(),
-                    if refused.is_empty() {
-                        String::new()
-                    } else {
-                        format!(", refused: {refused:?}")
-                    }
-                );
-            }
-        }
-        Err(e) => warn!("persisted parameters not loaded: {e}"),
-    }
-}
-
-/// The persisted mission, then the `--mission` file over it.
-fn restore_mission(ap: &mut Autopilot, opts: &Options) -> anyhow::Result<()> {
-    match persist::load_mission(&opts.state_dir) {
-        Ok(Some(stored)) => {
-            let n = stored.mission.items.len();
-            match ap.restore_mission(stored) {
-                Ok(()) => info!(
-                    "mission restored from {} ({n} items)",
-                    persist::mission_file(&opts.state_dir).display()
-                ),
-                Err(e) => warn!("persisted mission not restored: {e}"),
-            }
-        }
-        Ok(None) => {}
-        Err(e) => warn!("persisted mission not loaded: {e}"),
-    }
-    if let Some(path) = &opts.mission {
-        let loaded = mission::files::load(path)?;
-        let n = loaded.items.len();
-        ap.load_mission(loaded.items, loaded.home)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-        info!("mission loaded from {} ({n} items)", path.display());
-    }
-    Ok(())
 }
 
 /// The sequence-number key of the telemetry log's own copy of each frame sent.

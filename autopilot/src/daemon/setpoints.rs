@@ -27,7 +27,9 @@ const FACE_BEYOND: f64 = 0.5;
 impl Autopilot {
     /// MAV_CMD_DO_CHANGE_SPEED, within the vehicle's top speed (above it: DENIED with
     /// the reason, nothing changes); -1 changes nothing. In AUTO it is the mission's
-    /// speed, horizontal (types 0, 1) or vertical (2, 3), from the leg in progress on;
+    /// speed, horizontal (types 0, 1) or vertical (2, 3), from the leg in progress on,
+    /// each leg flown within what the thrust holds (the STATUSTEXT says when that is
+    /// slower);
     /// in the other modes REF_VEL_XY or REF_VEL_Z, GUIDED's speeds (its leg in progress
     /// too), as ArduSub's one waypoint speed serves AUTO and GUIDED alike.
     pub(super) fn change_speed(&mut self, kind: u32, speed: f64) -> Result<(), Denial> {
@@ -50,7 +52,16 @@ impl Autopilot {
         if self.mode() == FlightMode::Auto {
             self.missions.set_speed(speed, kind >= 2);
             // As the parameter came, in f32 (0.8, not 0.800000011920929).
-            let text = format!("Mission {axis} speed {} m/s", speed as f32);
+            let mut text = format!("Mission {axis} speed {} m/s", speed as f32);
+            let reach = self.reach();
+            let flown = if kind >= 2 {
+                reach.up.min(reach.down)
+            } else {
+                reach.xy
+            };
+            if speed > flown {
+                text += &format!(" (flown at up to {flown:.2}: thrust)");
+            }
             self.say(Severity::Info, text);
             return Ok(());
         }

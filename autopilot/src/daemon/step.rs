@@ -3,9 +3,14 @@
 //! Disarmed (or with the plant link lost) the observer and the fault detector run with
 //! the thrusters off and the reference rests at the estimate. Armed, each control step
 //! checks the GUIDED setpoint stream, runs the mission in AUTO, the return in RTL or
-//! the position target's leg in GUIDED,
+//! the position target's leg in GUIDED, lets the sticks move the held axes' targets in
+//! STABILIZE, ALT_HOLD and POSHOLD ([`super::pilot`]),
 //! shapes the reference, replaces the axes the mode does not hold by the sticks'
 //! wrench, and steps the loop.
+//!
+//! The measurement is the plant's ODOMETRY, or, flying on the sensor suite
+//! ([`super::sensing`]), the navigator's fused estimate at each HIL_SENSOR tick: both
+//! take the same path from the gate on ([`Autopilot::fly`]).
 
 use std::time::Duration;
 
@@ -15,8 +20,10 @@ use control::control_loop::Manual;
 use control::gate::Verdict;
 
 use super::core::Autopilot;
-use super::io::{Actuation, Measurement, Severity};
+use super::io::{Actuation, DvlInput, FixInput, Measurement, SensorTick, Severity};
 use super::modes::FlightMode;
+use super::pilot::PilotLimits;
+use super::sensing::{Note, Tick};
 
 /// Which clock makes a measurement a control step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -48,12 +55,98 @@ impl Autopilot {
     /// one refused for its value is replaced by the estimate's prediction. A position
     /// jump that persists shifts the estimate and holds where the vehicle is; refusals
     /// that last `NAV_TIMEOUT` lose navigation (thrusters off, disarmed, EMERGENCY).
+    ///
+    /// An ODOMETRY is flown unless the loop flies on the fused estimate (`[sensing]
+    /// source`); without a sensor suite it always is.
     pub fn handle_measurement_on(
         &mut self,
         m: &Measurement,
         now: Duration,
         clock: Clock,
     ) -> Option<Actuation> {
+        if !self.sensing.odometry() {
+            return None;
+        }
+        self.fly(m, now, clock)
+    }
+
+    /// A HIL_SENSOR from the plant, on the measurement clock: its IMU and pressure go
+    /// to the navigator; flying on the fused estimate, it is the lockstep tick (see
+    /// [`Autopilot::handle_sensor_tick_on`]).
+    pub fn handle_sensor_tick(&mut self, s: &SensorTick, now: Duration) -> Option<Actuation> {
+        self.handle_sensor_tick_on(s, now, Clock::Measurement)
+    }
+
+    /// A HIL_SENSOR, the control step decided by `clock` as for a measurement. Flying on
+    /// the fused estimate, the loop steps on the navigator's estimate at the tick
+    /// through [`Autopilot::fly`], as on an ODOMETRY; until the navigator is healthy, or
+    /// for a tick whose stamp is refused, the held controls answer it (lockstep). Not
+    /// answered while the source is being decided (`poll_plant` then has the answer) or
+    /// when the loop flies ODOMETRY. No allocation.
+    pub fn handle_sensor_tick_on(
+        &mut self,
+        s: &SensorTick,
+        now: Duration,
+        clock: Clock,
+    ) -> Option<Actuation> {
+        self.now = now;
+        if self.sensing.flying() == super::sensing::Flying::Fused && self.failsafes.plant_heard() {
+            self.restart_estimate();
+            self.say(Severity::Notice, "Plant link recovered (disarmed)");
+        }
+        let act = match self.sensing.tick(s, now) {
+            Tick::Fly(m) => self.fly(&m, now, clock),
+            Tick::Hold => {
+                self.nav.held(now);
+                self.nav.hold_answer(s.time_usec)
+            }
+            Tick::Wait | Tick::Ignore => None,
+        };
+        self.sensing_notes();
+        act
+    }
+
+    /// The answer to the tick stamped `time_usec` once the source is decided.
+    pub(super) fn answer_tick(&mut self, time_usec: u64, now: Duration) -> Option<Actuation> {
+        let act = match self.sensing.flight(time_usec) {
+            Tick::Fly(m) => self.fly(&m, now, Clock::Measurement),
+            _ => self.nav.hold_answer(time_usec),
+        };
+        self.sensing_notes();
+        act
+    }
+
+    /// A VISION_SPEED_ESTIMATE (the DVL) at wall time `now`.
+    pub fn handle_dvl(&mut self, d: &DvlInput, now: Duration) {
+        self.now = now;
+        self.sensing.dvl(d);
+        self.sensing_notes();
+    }
+
+    /// A GPS_INPUT (an acoustic fix) at wall time `now`, placed about the origin.
+    pub fn handle_fix(&mut self, f: &FixInput, now: Duration) {
+        self.now = now;
+        let origin = self.missions.origin();
+        self.sensing.fix(f, origin);
+        self.sensing_notes();
+    }
+
+    /// The sensing side's notes, as STATUSTEXTs.
+    fn sensing_notes(&mut self) {
+        while let Some(n) = self.sensing.poll_note() {
+            let severity = match n {
+                Note::Navigator(navigation::Event::Aligned) | Note::Fused | Note::Ready => {
+                    Severity::Info
+                }
+                Note::Navigator(_) => Severity::Warning,
+            };
+            self.say(severity, n.text());
+        }
+    }
+
+    /// A measurement (ODOMETRY, or the fused estimate at a tick) through the gate and
+    /// the loop.
+    fn fly(&mut self, m: &Measurement, now: Duration, clock: Clock) -> Option<Actuation> {
         self.now = now;
         if self.failsafes.plant_heard() {
             self.restart_estimate();
@@ -111,10 +204,11 @@ impl Autopilot {
     }
 
     /// Forgets the estimate and the latest measurement, as at start (the plant link
-    /// came back).
+    /// came back); the navigator starts over too.
     pub(super) fn restart_estimate(&mut self) {
         self.nav.restart();
         self.guidance.forget();
+        self.sensing.restart();
     }
 
     /// Forgets the estimate, the gate's time base and everything derived from them (the
@@ -148,6 +242,7 @@ impl Autopilot {
             FlightMode::Guided => self.guided_step(t),
             _ => {}
         }
+        self.pilot_step(t, y[3], now);
         let controlled = self.mode().controlled();
         let est = *self.nav.estimate();
         let mut r = self.guidance.step(t, &est.pos);
@@ -175,6 +270,28 @@ impl Autopilot {
                 self.trip(format!("Control step refused: {e}"));
                 self.nav.disarmed()
             }
+        }
+    }
+
+    /// STABILIZE, ALT_HOLD and POSHOLD at vehicle time `t` (s) and wall time `now`: the
+    /// sticks (neutral after `MAN_TIMEOUT`) move the targets of the axes the mode holds
+    /// (`FlightMode::piloted`) within the PILOT_* limits, the horizontal ones turned by
+    /// the measured `heading` (rad); a depth limit they are stopped at is said once. The
+    /// limits are converted from the parameters here, each step, so a PARAM_SET applies
+    /// at once (a few multiplications, no allocation).
+    pub(super) fn pilot_step(&mut self, t: f64, heading: f64, now: Duration) {
+        let piloted = self.mode().piloted();
+        if !piloted.contains(&true) {
+            return;
+        }
+        let s = &self.settings;
+        let limits = PilotLimits::new(&s.pilot, &s.reference, &s.limits);
+        let timeout = s.manual.timeout;
+        if let Some(limit) = self
+            .guidance
+            .pilot_step(t, now, timeout, piloted, heading, &limits)
+        {
+            self.say(Severity::Warning, limit.to_string());
         }
     }
 

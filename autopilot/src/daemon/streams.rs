@@ -39,6 +39,11 @@ impl Autopilot {
                 load: self.load(),
                 prearm_ok: self.failsafes.armed() || self.prearm_check().is_ok(),
                 battery: self.services.battery(),
+                sensors: self.suite_health(),
+            },
+            Stream::EstimatorStatus => match self.sensing.estimator_report() {
+                Some(r) => Out::EstimatorStatus(r),
+                None => return,
             },
             Stream::Attitude => Out::Attitude {
                 t_ms,
@@ -95,6 +100,25 @@ impl Autopilot {
             }
         };
         self.send(Dest::AllGcs, out);
+    }
+
+    /// SYS_STATUS's sensor bits: the sensing side's, none healthy while the plant
+    /// link is lost (its clock, and so every age, stopped with it).
+    fn suite_health(&self) -> super::io::SuiteHealth {
+        let mut h = self.sensing.suite_health();
+        if self.failsafes.plant_lost() {
+            for b in [
+                &mut h.gyro,
+                &mut h.accel,
+                &mut h.mag,
+                &mut h.pressure,
+                &mut h.fix,
+                &mut h.ahrs,
+            ] {
+                b.healthy = false;
+            }
+        }
+        h
     }
 
     pub(super) fn load(&self) -> u16 {

@@ -14,17 +14,38 @@
 //!   streamed setpoint (a velocity, acceleration or yaw rate) is kept: when none came
 //!   for `SP_TIMEOUT`, every axis holds the current reference. Entering a mode forgets
 //!   both.
-//! * The sticks give a body wrench only while fresh (`MAN_TIMEOUT`, wall time).
+//! * The sticks count only while fresh (`MAN_TIMEOUT`, wall time): older, they are
+//!   neutral. On the axes the mode does not hold they give a body wrench; on those the
+//!   STABILIZE, ALT_HOLD and POSHOLD hold, they move the target at a bounded rate
+//!   ([`pilot`]), which the shaper then holds where it comes to rest. Entering a mode,
+//!   disarming or forgetting the reference gives every axis back to the mode.
+
+// Declared here, not in `daemon/mod.rs` (outside this change's files): a sub-state of
+// [`Guidance`], and it names only `crate::` paths, so it can move there unchanged.
 
 use std::time::Duration;
 
 use guidance::Reference;
 use guidance::leg::{Leg, LegLimits};
 use guidance::shaper::{Limits, Shaper, Target};
+use mission::executor::Reach;
 use model::Vector4;
 
 use super::config::ReferenceSection;
 use super::io::Sticks;
+use super::pilot::{DepthLimit, Pilot, PilotLimits};
+
+/// The shaping bandwidth (rad/s) at least, on an axis the sticks move. There the target
+/// already is the pilot's ramp, within its rate, acceleration and jerk; what the shaper
+/// takes up is each period's change of the ramp's acceleration (its targets are
+/// parabolas), and it gives it back at its bandwidth. At the REF_* limits' (0.67 rad/s
+/// in depth by default) that came back as a reference 20 % faster than the stick's rate
+/// and 3 cm past the point where it then stopped, on a 2 s stick at 25 cm/s; at 10
+/// rad/s the reference is the ramp to a fraction of a millimetre, never faster than the
+/// rate. Where the ramp's jerk switches, the catching up takes the reference's jerk to
+/// 1.4 times REF_JERK for some tens of milliseconds (a shaper limited to REF_JERK there
+/// would overshoot the rate instead: the jerk has to come from somewhere).
+pub const PILOT_BANDWIDTH: f64 = 10.0;
 
 /// The shaper's limits of the reference settings `r` (REF_*).
 pub fn shaper_limits(r: &ReferenceSection) -> Limits {
@@ -47,11 +68,13 @@ pub fn shaper_limits(r: &ReferenceSection) -> Limits {
 }
 
 /// The limits of a GUIDED leg of the shaper's `limits`: REF_VEL_XY/Z, REF_ACC_XY/Z,
-/// REF_JERK, REF_BW.
-fn leg_limits(l: &Limits) -> LegLimits {
+/// REF_JERK, REF_BW, its speeds within `reach` as a mission leg's are (climbing or
+/// not).
+fn leg_limits(l: &Limits, reach: &Reach, climbing: bool) -> LegLimits {
+    let reach_z = if climbing { reach.up } else { reach.down };
     LegLimits {
-        speed_xy: l.speed[0],
-        speed_z: l.speed[2],
+        speed_xy: l.speed[0].min(reach.xy),
+        speed_z: l.speed[2].min(reach_z),
         accel_xy: l.accel[0],
         accel_z: l.accel[2],
         jerk: l.jerk[0],
@@ -59,7 +82,8 @@ fn leg_limits(l: &Limits) -> LegLimits {
     }
 }
 
-/// The reference shaper, the GUIDED leg, the setpoint stream's age and the sticks.
+/// The reference shaper, the GUIDED leg, the setpoint stream's age, the sticks and the
+/// targets they move.
 #[derive(Debug)]
 pub struct Guidance {
     /// The limits every shaper runs with.
@@ -73,6 +97,10 @@ pub struct Guidance {
     sticks: Sticks,
     /// Wall time (since start) the sticks came.
     sticks_at: Option<Duration>,
+    /// The targets the sticks move in the hold modes.
+    pilot: Pilot,
+    /// What the thrust holds: a GUIDED leg's speeds stay within it.
+    reach: Reach,
 }
 
 impl Guidance {
@@ -85,17 +113,53 @@ impl Guidance {
             setpoint_at: None,
             sticks: Sticks::default(),
             sticks_at: None,
+            pilot: Pilot::default(),
+            reach: Reach::UNLIMITED,
         }
     }
 
     /// New limits, for the shaper too.
     pub(super) fn set_limits(&mut self, limits: Limits) {
         self.limits = limits;
+        self.reshape();
+        self.relimit_leg();
+    }
+
+    /// A new reach (new settings, a fault declared or cleared), for the GUIDED leg in
+    /// progress too.
+    pub(super) fn set_reach(&mut self, reach: Reach) {
+        self.reach = reach;
+        self.relimit_leg();
+    }
+
+    fn relimit_leg(&mut self) {
+        if let Some((leg, _)) = &mut self.leg {
+            leg.set_limits(&leg_limits(&self.limits, &self.reach, leg.climbs()));
+        }
+    }
+
+    /// The limits the shaper runs with: the REF_* ones, but on an axis the sticks move
+    /// a bandwidth of at least [`PILOT_BANDWIDTH`] (its acceleration and jerk limits
+    /// raised to allow it; the global bandwidth too, which changes another axis only
+    /// where a REF_BW below its REF_ACC / REF_VEL and REF_JERK / (3 REF_ACC) binds).
+    fn shaping(&self) -> Limits {
+        let active = self.pilot.active();
+        let mut l = self.limits;
+        if active.contains(&true) {
+            l.bandwidth = l.bandwidth.max(PILOT_BANDWIDTH);
+            for i in (0..4).filter(|i| active[*i]) {
+                l.accel[i] = l.accel[i].max(PILOT_BANDWIDTH * l.speed[i]);
+                l.jerk[i] = l.jerk[i].max(3.0 * PILOT_BANDWIDTH * l.accel[i]);
+            }
+        }
+        l
+    }
+
+    /// The shaper takes the limits of [`Self::shaping`].
+    fn reshape(&mut self) {
+        let limits = self.shaping();
         if let Some(s) = &mut self.shaper {
             s.set_limits(limits);
-        }
-        if let Some((leg, _)) = &mut self.leg {
-            leg.set_limits(&leg_limits(&limits));
         }
     }
 
@@ -113,7 +177,8 @@ impl Guidance {
         if !same {
             let three = |v: &Vector4| [v[0], v[1], v[2]];
             let (from, vel, acc) = (three(&r.pos), three(&r.vel), three(&r.acc));
-            let leg = Leg::moving(from, to, vel, acc, &leg_limits(&self.limits));
+            let limits = leg_limits(&self.limits, &self.reach, to[2] < from[2]);
+            let leg = Leg::moving(from, to, vel, acc, &limits);
             self.leg = Some((leg, t));
         }
         self.setpoint_at = None;
@@ -219,6 +284,8 @@ impl Guidance {
         }
         self.leg = None;
         self.setpoint_at = None;
+        self.pilot.reset();
+        self.reshape();
     }
 
     /// Disarmed at `t` (s): the reference rests at the estimated position `pos` (m,
@@ -229,6 +296,11 @@ impl Guidance {
         }
         if let Some(s) = &mut self.shaper {
             s.start_from(t, pos, &Vector4::zeros());
+        }
+        let piloting = self.pilot.active().contains(&true);
+        self.pilot.reset();
+        if piloting {
+            self.reshape();
         }
     }
 
@@ -245,6 +317,7 @@ impl Guidance {
     pub(super) fn forget(&mut self) {
         self.shaper = None;
         self.leg = None;
+        self.pilot.reset();
     }
 
     /// A streamed GUIDED setpoint (a velocity, acceleration or yaw rate) was applied
@@ -273,6 +346,19 @@ impl Guidance {
         self.sticks_at = Some(now);
     }
 
+    /// The sticks' deflections (surge, sway, heave down, yaw; -1..1) at wall time
+    /// `now`: zero when older than `timeout` (s), or for an axis marked invalid.
+    fn deflections(&self, now: Duration, timeout: f64) -> [f64; 4] {
+        let fresh = self
+            .sticks_at
+            .is_some_and(|at| now.saturating_sub(at).as_secs_f64() <= timeout);
+        if !fresh {
+            return [0.0; 4];
+        }
+        let s = &self.sticks;
+        [s.x, s.y, s.z, s.r].map(|v| v.unwrap_or(0.0))
+    }
+
     /// The body wrench (N, N m) the sticks ask for at wall time `now`: each axis `gain`
     /// times its deflection (-1..1) of the achievable wrench `limits` on that side;
     /// neutral when the sticks are older than `timeout` (s).
@@ -283,17 +369,36 @@ impl Guidance {
         gain: f64,
         limits: &[(f64, f64); 4],
     ) -> Vector4 {
-        let fresh = self
-            .sticks_at
-            .is_some_and(|at| now.saturating_sub(at).as_secs_f64() <= timeout);
-        if !fresh {
-            return Vector4::zeros();
-        }
-        let s = [self.sticks.x, self.sticks.y, self.sticks.z, self.sticks.r];
+        let s = self.deflections(now, timeout);
         Vector4::from_fn(|i, _| {
-            let v = s[i].unwrap_or(0.0);
             let (lo, hi) = limits[i];
-            gain * if v >= 0.0 { v * hi } else { -v * lo }
+            gain * if s[i] >= 0.0 { s[i] * hi } else { -s[i] * lo }
         })
+    }
+
+    /// At `t` (s) and wall time `now`: the sticks (neutral when older than `timeout`,
+    /// s) move the targets of the `piloted` axes within `limits`, the horizontal ones
+    /// turned by `heading` (rad); see [`pilot`]. Returns a depth limit the throttle has
+    /// just been stopped at. Nothing without a reference; no allocation.
+    pub(super) fn pilot_step(
+        &mut self,
+        t: f64,
+        now: Duration,
+        timeout: f64,
+        piloted: [bool; 4],
+        heading: f64,
+        limits: &PilotLimits,
+    ) -> Option<DepthLimit> {
+        let sticks = self.deflections(now, timeout);
+        let shaper = self.shaper.as_mut()?;
+        let r = shaper.step(t);
+        let (targets, reached) = self.pilot.step(t, piloted, sticks, heading, &r, limits);
+        for (i, target) in targets.into_iter().enumerate() {
+            if let Some(target) = target {
+                shaper.set_target(i, t, target);
+            }
+        }
+        self.reshape();
+        reached
     }
 }

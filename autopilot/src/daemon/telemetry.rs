@@ -42,6 +42,8 @@ pub enum Stream {
     Battery,
     /// HOME_POSITION (sent once home is set): QGroundControl never asks a Sub for it.
     Home,
+    /// ESTIMATOR_STATUS (sent once the navigator has had a sensor sample).
+    EstimatorStatus,
 }
 
 /// Number of streams.
@@ -49,7 +51,7 @@ const STREAMS: usize = Stream::ALL.len();
 
 impl Stream {
     /// Every stream.
-    pub const ALL: [Stream; 14] = [
+    pub const ALL: [Stream; 15] = [
         Stream::Heartbeat,
         Stream::SysStatus,
         Stream::Attitude,
@@ -64,6 +66,7 @@ impl Stream {
         Stream::SystemTime,
         Stream::Battery,
         Stream::Home,
+        Stream::EstimatorStatus,
     ];
 
     fn index(self) -> usize {
@@ -166,6 +169,11 @@ pub fn check_rates(p: &mut Problems, t: &TelemetrySection) {
         ("system_time", t.system_time, Stream::SystemTime),
         ("battery_status", t.battery_status, Stream::Battery),
         ("home_position", t.home_position, Stream::Home),
+        (
+            "estimator_status",
+            t.estimator_status,
+            Stream::EstimatorStatus,
+        ),
     ] {
         p.range(format!("telemetry.{f}"), v, 0.0, s.max_rate_hz());
     }
@@ -202,6 +210,7 @@ impl Scheduler {
             period(rates.system_time),
             period(rates.battery_status),
             period(rates.home_position),
+            period(rates.estimator_status),
         ];
         Scheduler {
             default,
@@ -313,6 +322,7 @@ mod tests {
             system_time: 0.0,
             battery_status: 0.0,
             home_position: 0.0,
+            estimator_status: 0.0,
         }
     }
 

@@ -13,7 +13,7 @@ use control::fdi::FdiConfig;
 use model::{Error, FrameConfig, Problems, VehicleConfig};
 
 use super::config::{AutopilotConfig, DaemonConfig};
-use super::params::table::{MIN_DEPTH, ORIGIN};
+use super::params::table::{MIN_DEPTH, ORIGIN, SENSING};
 
 /// Checks that `s` is a link address the daemon opens (rust-mavlink notation).
 pub fn check_address(p: &mut Problems, field: &str, s: &str) {
@@ -77,6 +77,23 @@ impl AutopilotConfig {
             }
         }
         MIN_DEPTH.check(&mut p, MIN_DEPTH.field, self.limits.min_depth);
+        let sensing = &self.sensing;
+        let mut q = Problems::new();
+        for (t, v) in SENSING[1..].iter().zip([
+            sensing.water_density,
+            sensing.atmospheric_pressure,
+            sensing.velocity_noise,
+        ]) {
+            t.check(&mut q, t.field, v);
+        }
+        // The navigator's own check of its configuration (which the ranges above are
+        // its ranges of), so that `Sensing::new` cannot fail.
+        if let (true, Err(navigation::Error::Invalid(nav))) =
+            (q.is_empty(), sensing.nav_config().validate())
+        {
+            q.absorb("sensing", nav);
+        }
+        p.list.extend(q.list);
         p.check(
             self.realtime.priority <= 99,
             "realtime.priority",
@@ -157,7 +174,14 @@ impl AutopilotConfig {
                 .ok()
         });
         if let (Some(vehicle), Some(frame)) = (&vehicle, &frame) {
-            super::limits::check_speeds(&mut p, vehicle, frame, &self.reference, &self.mission);
+            super::limits::check_speeds(
+                &mut p,
+                vehicle,
+                frame,
+                &self.reference,
+                &self.mission,
+                &self.pilot,
+            );
         }
         match (vehicle, frame, controllers, active, fdi) {
             (Some(vehicle), Some(frame), Some(c), Some(active), Some(fdi)) if p.is_empty() => {

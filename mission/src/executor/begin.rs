@@ -103,7 +103,8 @@ impl Executor {
                         0.0
                     };
                     let edge = Circle::point(center, radius, start);
-                    let circle = Circle::new(center, radius, start, turns, &self.leg_limits());
+                    let limits = self.limits.leg(self.speed_xy, self.speed_z, false);
+                    let circle = Circle::new(center, radius, start, turns, &limits);
                     let before = self.yaw;
                     if !self.yaw_locked && (edge[0] - pos[0]).hypot(edge[1] - pos[1]) > 0.5 {
                         self.yaw = Some((edge[1] - pos[1]).atan2(edge[0] - pos[0]));

@@ -30,41 +30,17 @@
 use std::collections::VecDeque;
 
 use crate::items::{Command, Item, Mission, Origin};
-use guidance::leg::{Leg, LegLimits};
+use guidance::leg::Leg;
 
 mod begin;
 pub mod circle;
+mod limits;
 mod turn;
 
+pub use limits::{PathLimits, Reach};
 pub use turn::{TURN_SETTLE, turn_time};
 
 use circle::Circle;
-
-/// Limits and defaults of mission flight.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PathLimits {
-    /// Horizontal speed (m/s), until a DO_CHANGE_SPEED.
-    pub speed_xy: f64,
-    /// Vertical speed (m/s).
-    pub speed_z: f64,
-    /// Horizontal acceleration (m/s^2).
-    pub accel_xy: f64,
-    /// Vertical acceleration (m/s^2).
-    pub accel_z: f64,
-    /// Jerk (m/s^3).
-    pub jerk: f64,
-    /// Profile bandwidth (rad/s).
-    pub bandwidth: f64,
-    /// Acceptance radius when an item gives none (m).
-    pub radius: f64,
-    /// A leg turning the heading more than this (rad) starts with a turn in place
-    /// (pi or more: never).
-    pub turn_first: f64,
-    /// Yaw rate limit (rad/s): the pace of a turn in place.
-    pub yaw_rate: f64,
-    /// Yaw acceleration limit (rad/s^2).
-    pub yaw_accel: f64,
-}
 
 /// MISSION_STATE.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -186,7 +162,7 @@ impl Executor {
             current: 0,
             phase: Phase::Idle,
             state: State::NotStarted,
-            speed_xy: limits.speed_xy,
+            speed_xy: limits.leg.speed_xy,
             speed_z: None,
             yaw: None,
             yaw_locked: false,
@@ -228,9 +204,11 @@ impl Executor {
         self.state
     }
 
-    /// Changes the limits (takes effect on the next leg).
+    /// Changes the limits, the leg in progress's included (its profile goes on from
+    /// where it is, continuous). A DO_CHANGE_SPEED's speeds stay.
     pub fn set_limits(&mut self, limits: PathLimits) {
         self.limits = limits;
+        self.relimit();
     }
 
     /// MAV_CMD_DO_CHANGE_SPEED during the mission: the horizontal speed (m/s; or the
@@ -243,10 +221,17 @@ impl Executor {
         } else {
             self.speed_xy = speed;
         }
-        let limits = self.leg_limits();
+        self.relimit();
+    }
+
+    /// The leg or circle in progress takes the speeds of now.
+    fn relimit(&mut self) {
+        let (l, xy, z) = (self.limits, self.speed_xy, self.speed_z);
         match &mut self.phase {
-            Phase::Travel(leg, _) | Phase::Turn { leg, .. } => leg.set_limits(&limits),
-            Phase::Circle(c) => c.set_limits(&limits),
+            Phase::Travel(leg, _) | Phase::Turn { leg, .. } => {
+                leg.set_limits(&l.leg(xy, z, leg.climbs()))
+            }
+            Phase::Circle(c) => c.set_limits(&l.leg(xy, z, false)),
             _ => {}
         }
     }
@@ -254,19 +239,6 @@ impl Executor {
     /// The horizontal speed the mission flies at now (m/s).
     pub fn speed(&self) -> f64 {
         self.speed_xy
-    }
-
-    /// What a leg is flown with now: the mission's speeds, the limits otherwise.
-    fn leg_limits(&self) -> LegLimits {
-        let l = &self.limits;
-        LegLimits {
-            speed_xy: self.speed_xy,
-            speed_z: self.speed_z.unwrap_or(l.speed_z),
-            accel_xy: l.accel_xy,
-            accel_z: l.accel_z,
-            jerk: l.jerk,
-            bandwidth: l.bandwidth,
-        }
     }
 
     /// Makes `seq` the current item (MISSION_SET_CURRENT); flown from there on the next
@@ -345,7 +317,10 @@ impl Executor {
     }
 
     fn travel(&mut self, from: [f64; 3], to: [f64; 3], then: Then) {
-        self.phase = Phase::Travel(Leg::new(from, to, &self.leg_limits()), then);
+        let limits = self
+            .limits
+            .leg(self.speed_xy, self.speed_z, to[2] < from[2]);
+        self.phase = Phase::Travel(Leg::new(from, to, &limits), then);
     }
 
     /// Advances to time `t` (s, vehicle clock) with the estimated position `est`.
@@ -439,7 +414,7 @@ impl Executor {
                         Then::Surface => self.travel(pos, [pos[0], pos[1], 0.0], Then::Finish),
                         Then::Land => self.travel(pos, [pos[0], pos[1], 0.0], Then::Hold(0.0)),
                         Then::Circle(mut c) => {
-                            c.set_limits(&self.leg_limits());
+                            c.set_limits(&self.limits.leg(self.speed_xy, self.speed_z, false));
                             self.phase = Phase::Circle(c);
                         }
                         Then::Finish => {

@@ -37,6 +37,28 @@ impl Origin {
 /// The smallest NAV_LOITER_TURNS radius flown (m): below it the circle is a point.
 pub const MIN_RADIUS: f64 = 0.1;
 
+/// The fastest steady speeds (m/s) the vehicle can hold along a leg with the thrust
+/// it has now, the caller's estimate (the daemon's: the damping against the
+/// achievable wrench, less what the acceleration limits and a reserve need).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reach {
+    /// Horizontally, heading along the track (m/s).
+    pub xy: f64,
+    /// Climbing (m/s).
+    pub up: f64,
+    /// Descending (m/s).
+    pub down: f64,
+}
+
+impl Reach {
+    /// No cap beyond the configured speeds.
+    pub const UNLIMITED: Reach = Reach {
+        xy: f64::INFINITY,
+        up: f64::INFINITY,
+        down: f64::INFINITY,
+    };
+}
+
 /// Limits the mission is checked against.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limits {
@@ -47,6 +69,85 @@ pub struct Limits {
     pub max_distance: f64,
     /// Origin of the global frames, if known.
     pub origin: Option<Origin>,
+    /// How fast the vehicle can fly now: a leg in a direction it cannot move at all
+    /// is refused ([`check_reach`]).
+    pub reach: Reach,
+}
+
+/// Why a mission the items' own checks pass cannot be flown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unflyable {
+    /// A leg climbs, and no upward thrust is left beyond the weight in water.
+    CannotClimb,
+    /// A leg descends, and no downward thrust is left.
+    CannotDescend,
+    /// A leg moves horizontally, and no forward thrust is left.
+    CannotTravel,
+}
+
+impl std::fmt::Display for Unflyable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Unflyable::CannotClimb => "it climbs, and the thrusters left cannot lift the vehicle",
+            Unflyable::CannotDescend => "it descends, and the thrusters left cannot push down",
+            Unflyable::CannotTravel => "it moves, and the thrusters left cannot push forward",
+        })
+    }
+}
+
+/// Checks the legs between the items' positions against the reach: the first item
+/// whose leg from the previous position goes where the vehicle cannot move at all
+/// (its reach that way is zero: after thruster faults), with the reason. The leg from
+/// wherever the vehicle is to the first position is not known at upload and is not
+/// checked; a return or a landing climbs to the surface at its end.
+pub fn check_reach(items: &[Item], limits: &Limits) -> Result<(), (u16, Unflyable)> {
+    let r = &limits.reach;
+    let mut last: Option<[f64; 3]> = None;
+    for (i, it) in items.iter().enumerate() {
+        let surfaces = matches!(it.kind(), Some(Command::ReturnToLaunch | Command::Land));
+        if surfaces && r.up <= 0.0 {
+            return Err((i as u16, Unflyable::CannotClimb));
+        }
+        let Some(mut p) = it
+            .local_position(limits.origin)
+            .filter(|_| has_position(it))
+        else {
+            continue;
+        };
+        if it.kind() == Some(Command::Land) {
+            // Flown level: its own altitude is not a target.
+            p[2] = last.map_or(p[2], |q| q[2]);
+        }
+        if let Some(q) = last {
+            let dz = p[2] - q[2];
+            let dxy = (p[0] - q[0]).hypot(p[1] - q[1]);
+            let why = if dz < -1e-3 && r.up <= 0.0 {
+                Some(Unflyable::CannotClimb)
+            } else if dz > 1e-3 && r.down <= 0.0 {
+                Some(Unflyable::CannotDescend)
+            } else if dxy > 1e-3 && r.xy <= 0.0 {
+                Some(Unflyable::CannotTravel)
+            } else {
+                None
+            };
+            if let Some(why) = why {
+                return Err((i as u16, why));
+            }
+        }
+        last = Some(p);
+    }
+    Ok(())
+}
+
+/// Whether the item flies to its position (waypoints, loiters, a landing's place).
+fn has_position(it: &Item) -> bool {
+    match it.kind() {
+        Some(
+            Command::Waypoint | Command::LoiterUnlim | Command::LoiterTime | Command::LoiterTurns,
+        ) => true,
+        Some(Command::Land) => it.x != 0 || it.y != 0,
+        _ => false,
+    }
 }
 
 impl Item {
@@ -220,6 +321,7 @@ mod tests {
             lat: 43.0,
             lon: 5.0,
         }),
+        reach: Reach::UNLIMITED,
     };
 
     #[test]
@@ -289,6 +391,56 @@ mod tests {
         assert_eq!(
             check_mission(&[wp(0.0, 0.0, 1.0), jump(5.0)], &LIMITS),
             Err((1, MissionResult::InvalidParam1))
+        );
+    }
+
+    #[test]
+    fn a_leg_where_the_vehicle_cannot_move_is_unflyable() {
+        // Local NED items (wp's frame 1): z is the depth.
+        let dive = [wp(0.0, 0.0, 2.0), wp(3.0, 0.0, 4.0), wp(3.0, 0.0, 1.0)];
+        assert_eq!(check_reach(&dive, &LIMITS), Ok(()));
+        let no_climb = Limits {
+            reach: Reach {
+                up: 0.0,
+                ..Reach::UNLIMITED
+            },
+            ..LIMITS
+        };
+        assert_eq!(
+            check_reach(&dive, &no_climb),
+            Err((2, Unflyable::CannotClimb))
+        );
+        // Level and descending legs are still flown without upward thrust.
+        assert_eq!(check_reach(&dive[..2], &no_climb), Ok(()));
+        let rtl = Item {
+            command: 20,
+            ..Default::default()
+        };
+        assert_eq!(
+            check_reach(&[wp(0.0, 0.0, 2.0), rtl], &no_climb),
+            Err((1, Unflyable::CannotClimb))
+        );
+        let no_travel = Limits {
+            reach: Reach {
+                xy: 0.0,
+                ..Reach::UNLIMITED
+            },
+            ..LIMITS
+        };
+        assert_eq!(
+            check_reach(&dive, &no_travel),
+            Err((1, Unflyable::CannotTravel))
+        );
+        let no_descent = Limits {
+            reach: Reach {
+                down: 0.0,
+                ..Reach::UNLIMITED
+            },
+            ..LIMITS
+        };
+        assert_eq!(
+            check_reach(&dive, &no_descent),
+            Err((1, Unflyable::CannotDescend))
         );
     }
 }

@@ -3,7 +3,7 @@
 //! it belongs to ([`Numbering`]).
 
 use crate::home::Numbering;
-use crate::items::{Item, MissionResult};
+use crate::items::{Item, MissionResult, Unflyable};
 
 /// Who sent a message and where to answer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -122,4 +122,7 @@ pub enum Event {
     /// An upload failed (for a STATUSTEXT): the result and the wire sequence of the
     /// item concerned, in the upload's numbering.
     UploadFailed(MissionResult, u16),
+    /// An upload the items' checks pass was refused (MAV_MISSION_ERROR) because the
+    /// vehicle cannot fly it now: why, and the wire sequence of the item whose leg.
+    Unflyable(Unflyable, u16),
 }

@@ -15,6 +15,7 @@ pub const LIMITS: Limits = Limits {
         lat: 43.0,
         lon: 5.0,
     }),
+    reach: mission::items::Reach::UNLIMITED,
 };
 pub const A: Peer = Peer {
     link: 1,

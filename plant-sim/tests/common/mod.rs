@@ -165,6 +165,18 @@ impl Client {
             .map(|(_, m)| m)
     }
 
+    /// Next message with the bytes of its frame; None on end of stream.
+    pub fn frame(&mut self) -> Option<(Vec<u8>, MavMessage)> {
+        use mavlink::{MAVLinkMessageRaw, MavlinkVersion, Message};
+        let raw = self.reader.read_any_raw_message::<MavMessage>().ok()?;
+        let (version, bytes, payload) = match &raw {
+            MAVLinkMessageRaw::V1(r) => (MavlinkVersion::V1, r.raw_bytes(), r.payload()),
+            MAVLinkMessageRaw::V2(r) => (MavlinkVersion::V2, r.raw_bytes(), r.payload()),
+        };
+        let msg = MavMessage::parse(version, raw.message_id(), payload).ok()?;
+        Some((bytes.to_vec(), msg))
+    }
+
     /// Next ODOMETRY, skipping anything else; None on end of stream.
     pub fn odometry(&mut self) -> Option<ODOMETRY_DATA> {
         loop {

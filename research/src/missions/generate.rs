@@ -262,6 +262,7 @@ mod tests {
             max_depth: 100.0,
             max_distance: 1000.0,
             origin: Some(ORIGIN),
+            reach: mission::items::Reach::UNLIMITED,
         }
     }
 }

@@ -8,7 +8,7 @@ use control::{ControllerConfig, ControllerSpec};
 use super::super::battery::BatterySettings;
 use super::super::config::{
     ArmingSection, DaemonConfig, FailsafeSection, GcsSection, ManualSection, MissionSection,
-    ReferenceSection, SetpointSection,
+    PilotSection, ReferenceSection, SetpointSection,
 };
 use super::super::limits::{VehicleLimits, axis_limits, top_speeds};
 
@@ -25,6 +25,8 @@ pub struct Settings {
     pub setpoints: SetpointSection,
     /// Manual input.
     pub manual: ManualSection,
+    /// The sticks in the hold modes (PILOT_*, ACRO_YAW_P, THR_DZ; ArduSub's units).
+    pub pilot: PilotSection,
     /// Failsafes.
     pub failsafe: FailsafeSection,
     /// Pre-arm checks.
@@ -70,6 +72,7 @@ impl Settings {
             reference: c.file.reference,
             setpoints: c.file.setpoints,
             manual: c.file.manual,
+            pilot: c.file.pilot,
             failsafe: c.file.failsafe,
             arming: c.file.arming,
             control_rate_hz: c.file.control.rate_hz,

@@ -6,13 +6,13 @@
 //!
 //! The groups are in parameter-index order (ground stations cache by index):
 //! [`SCHEME`], then the controllers' parameters, [`LIMITS`], the gate's `NAV_*`,
-//! [`SWITCHES`], [`BATTERY`] and [`OWNER`].
+//! [`SWITCHES`], [`BATTERY`], [`OWNER`] and [`PILOT`] (a new group goes last).
 
 use control::fdi::FdiConfig;
 use model::config::Tunable;
 
 use super::super::battery::BatteryAction;
-use super::super::config::{AutopilotConfig, GcsAction};
+use super::super::config::{AutopilotConfig, GcsAction, PilotSection};
 use super::super::limits::VehicleLimits;
 use super::{SCHEMES, Settings};
 
@@ -277,6 +277,43 @@ pub const MIN_DEPTH: Tunable = Tunable::float(
     "shallowest target (0 = the surface; negative only for a plant without one)",
 );
 
+/// `[sensing]`, which has no parameters: the navigator is built once with them at start
+/// (a change would restart its estimate). The ranges are the navigation crate's
+/// (`NavConfig::validate`). `source` is a name: auto, ideal, sensors.
+pub const SENSING: [Tunable; 4] = [
+    Tunable::choice(
+        "sensing.source",
+        "",
+        &super::super::config::Source::NAMES,
+        0.0,
+        "the pose the loop flies on (auto: ODOMETRY when it comes, else the fused estimate)",
+    ),
+    Tunable::float(
+        "sensing.water_density",
+        "",
+        900.0,
+        1100.0,
+        "kg/m^3",
+        "water density, pressure to depth",
+    ),
+    Tunable::float(
+        "sensing.atmospheric_pressure",
+        "",
+        50_000.0,
+        120_000.0,
+        "Pa",
+        "atmospheric pressure at the surface",
+    ),
+    Tunable::float(
+        "sensing.velocity_noise",
+        "",
+        1e-5,
+        10.0,
+        "m^2/s^3",
+        "horizontal velocity random walk of the navigator (the vehicle's accelerations)",
+    ),
+];
+
 /// Every entry, in parameter-index order but for the controllers' and the gate's.
 pub fn entries() -> impl Iterator<Item = &'static Entry> {
     SCHEME
@@ -285,9 +322,44 @@ pub fn entries() -> impl Iterator<Item = &'static Entry> {
         .chain(&SWITCHES)
         .chain(&BATTERY)
         .chain(&OWNER)
+        .chain(&PILOT)
 }
 
-/// Ground-station ownership, named as ArduPilot's parameters (last in index order).
+/// The sticks in the hold modes (`daemon::pilot`), named, ranged and scaled as
+/// ArduSub's parameters (`ArduSub/Parameters.cpp`): cm/s, cm/s/s, PWM microseconds,
+/// ACRO_YAW_P in units of 45 deg/s. Last in index order (added after [`OWNER`]).
+///
+/// The speeds stop at the vehicle's top speeds too (`cap`, in the parameter's unit):
+/// ArduSub's tops (500 cm/s, 10 x 45 deg/s) are far beyond this frame's. PILOT_SPEED_DN
+/// admits 0 (ArduSub's default: PILOT_SPEED_UP's), below ArduSub's documented 20.
+/// PILOT_ACCEL_Z has no cap: the reference's acceleration is the controller's to follow.
+/// THR_DZ is an integer, as ArduSub's.
+#[rustfmt::skip]
+pub const PILOT: [Entry; 6] = [
+    at!(pilot.speed_up_cms => "PILOT_SPEED_UP", 20.0, 500.0, "cm/s", "ascent rate at full throttle up")
+        .capped(|l| l.top_speed_z / PilotSection::METRE_PER_CM),
+    at!(pilot.speed_dn_cms => "PILOT_SPEED_DN", 0.0, 500.0, "cm/s", "descent rate at full down (0 = up's)")
+        .capped(|l| l.top_speed_z / PilotSection::METRE_PER_CM),
+    at!(pilot.speed_cms => "PILOT_SPEED", 10.0, 500.0, "cm/s", "horizontal speed at full stick (POSHOLD)")
+        .capped(|l| l.top_speed_xy / PilotSection::METRE_PER_CM),
+    at!(pilot.accel_z_cmss => "PILOT_ACCEL_Z", 50.0, 500.0, "cm/s/s", "acceleration of the sticks' motion"),
+    at!(pilot.acro_yaw_p => "ACRO_YAW_P", 1.0, 10.0, "x 45 deg/s", "yaw rate at full yaw stick")
+        .capped(|l| l.top_yaw_rate / PilotSection::YAW_RATE_PER_P),
+    Entry {
+        tunable: Tunable::int("pilot.deadzone_us", "THR_DZ", 0.0, 300.0, "PWM us",
+            "dead zone about the centre of the throttle, surge, sway sticks"),
+        file: Some(|c| c.pilot.deadzone_us),
+        get: |s| s.pilot.deadzone_us,
+        set: |s, v| {
+            s.pilot.deadzone_us = v;
+            Ok(())
+        },
+        cap: None,
+        disarmed_only: false,
+    },
+];
+
+/// Ground-station ownership, named as ArduPilot's parameters (after [`BATTERY`]).
 #[rustfmt::skip]
 pub const OWNER: [Entry; 2] = [
     Entry {
@@ -364,7 +436,7 @@ macro_rules! battery_action {
     };
 }
 
-/// The battery failsafe, named as ArduSub's parameters (last in index order).
+/// The battery failsafe, named as ArduSub's parameters (after [`SWITCHES`]).
 #[rustfmt::skip]
 pub const BATTERY: [Entry; 10] = [
     battery!(capacity_mah => "BATT_CAPACITY", 0.0, 1e6, "mAh", "rated capacity (0 = unknown)"),

@@ -4,7 +4,9 @@
 //! ground-station frames keeps busy).
 //!
 //! At each deadline, in this order: the measurements that came since the previous
-//! deadline all go to the observer, the newest one steps the law, the controls go to
+//! deadline (ODOMETRY, or HIL_SENSOR ticks when the loop flies on the fused estimate;
+//! the other sensor readings go to the navigator as they come) all go to the
+//! observer, the newest one steps the law, the controls go to
 //! the plant (written from this thread, no hop); then the ground-station events that
 //! queued meanwhile, at most [`GCS_PER_TICK`] and only while a quarter period is left
 //! before the next deadline; then the timers, the files and what the core sends, as
@@ -24,9 +26,10 @@ use tracing::{info, warn};
 use super::super::realtime::{self, RealtimeSection, Ticker};
 use super::super::step::Clock;
 use super::{Daemon, heartbeat};
+use crate::daemon::io::{Actuation, SensorTick};
 use crate::daemon::links::Inbound;
 use crate::daemon::plant::{PlantEvent, PlantLink};
-use crate::daemon::wire::{inbound, outbound, station};
+use crate::daemon::wire::{inbound, outbound, sensors, station};
 
 /// Ground-station events handled at one deadline, at most.
 pub(super) const GCS_PER_TICK: usize = 1024;
@@ -39,6 +42,9 @@ const PLANT_QUEUE: usize = 256;
 #[allow(clippy::large_enum_variant)]
 pub(super) enum FromPlant {
     Odometry(mav::ODOMETRY_DATA),
+    Sensors(mav::HIL_SENSOR_DATA),
+    Dvl(mav::VISION_SPEED_ESTIMATE_DATA),
+    Fix(mav::GPS_INPUT_DATA),
     Battery(mav::BATTERY_STATUS_DATA),
     /// A new connection: the control thread writes on this clone of it.
     Connected(std::net::TcpStream),
@@ -104,6 +110,9 @@ async fn relay(mut plant: PlantLink, tx: std_mpsc::SyncSender<FromPlant>, lost: 
     loop {
         let ev = match plant.next().await {
             PlantEvent::Message(MavMessage::ODOMETRY(o)) => FromPlant::Odometry(o),
+            PlantEvent::Message(MavMessage::HIL_SENSOR(h)) => FromPlant::Sensors(h),
+            PlantEvent::Message(MavMessage::VISION_SPEED_ESTIMATE(v)) => FromPlant::Dvl(v),
+            PlantEvent::Message(MavMessage::GPS_INPUT(g)) => FromPlant::Fix(g),
             PlantEvent::Message(MavMessage::BATTERY_STATUS(b)) => FromPlant::Battery(b),
             PlantEvent::Message(_) => continue,
             PlantEvent::Closed => FromPlant::Closed,
@@ -145,6 +154,12 @@ fn split(
     let std = stream.into_std()?;
     let writer = std.try_clone()?;
     Ok((tokio::net::TcpStream::from_std(std)?, writer))
+}
+
+/// A measurement that may step the loop: the ideal pose, or a tick of the sensors.
+enum Flown {
+    Odometry(mav::ODOMETRY_DATA),
+    Tick(SensorTick),
 }
 
 /// The control thread's state.
@@ -196,6 +211,9 @@ impl Clocked {
                 self.heartbeat();
             }
             self.d.after_event();
+            if let Some(act) = self.d.ap.poll_plant() {
+                self.write(&outbound::actuator_controls(&act));
+            }
             // CTRL_RATE changed by a ground station: new deadlines from now.
             if self.d.ap.settings.control_rate_hz != rate {
                 rate = self.d.ap.settings.control_rate_hz;
@@ -207,17 +225,32 @@ impl Clocked {
     /// The control step of a deadline woken at `woke`; whether a new measurement had
     /// come (without one there is no step: the plant holds the last controls).
     fn control(&mut self, woke: Instant) -> bool {
-        let mut newest: Option<mav::ODOMETRY_DATA> = None;
+        let mut newest: Option<Flown> = None;
         for _ in 0..PLANT_QUEUE {
             let Ok(ev) = self.plant_rx.try_recv() else {
                 break;
             };
+            let now = self.d.start.elapsed();
             match ev {
-                FromPlant::Odometry(o) => {
-                    if let Some(prev) = newest.replace(o) {
+                FromPlant::Odometry(o) if self.d.ap.flies_odometry() => {
+                    if let Some(prev) = newest.replace(Flown::Odometry(o)) {
                         self.measure(&prev, Clock::Between);
                     }
                 }
+                FromPlant::Odometry(o) => {
+                    self.measure(&Flown::Odometry(o), Clock::Between);
+                }
+                FromPlant::Sensors(h) => {
+                    let tick = Flown::Tick(sensors::tick(&h));
+                    if !self.d.ap.flies_sensor_ticks() {
+                        // Fed to the navigator (and deciding the source), not flown.
+                        self.measure(&tick, Clock::Between);
+                    } else if let Some(prev) = newest.replace(tick) {
+                        self.measure(&prev, Clock::Between);
+                    }
+                }
+                FromPlant::Dvl(v) => self.d.ap.handle_dvl(&sensors::dvl(&v), now),
+                FromPlant::Fix(g) => self.d.ap.handle_fix(&sensors::fix(&g), now),
                 FromPlant::Battery(b) => {
                     let now = self.d.start.elapsed();
                     self.d.ap.handle_battery(&station::battery(&b), now);
@@ -238,15 +271,14 @@ impl Clocked {
         true
     }
 
-    fn measure(
-        &mut self,
-        o: &mav::ODOMETRY_DATA,
-        clock: Clock,
-    ) -> Option<crate::daemon::io::Actuation> {
+    fn measure(&mut self, f: &Flown, clock: Clock) -> Option<Actuation> {
         let now = self.d.start.elapsed();
-        match inbound::measurement(o) {
-            Ok(m) => self.d.ap.handle_measurement_on(&m, now, clock),
-            Err(e) => self.d.ap.handle_bad_measurement(e, o.time_usec),
+        match f {
+            Flown::Odometry(o) => match inbound::measurement(o) {
+                Ok(m) => self.d.ap.handle_measurement_on(&m, now, clock),
+                Err(e) => self.d.ap.handle_bad_measurement(e, o.time_usec),
+            },
+            Flown::Tick(t) => self.d.ap.handle_sensor_tick_on(t, now, clock),
         }
     }
 

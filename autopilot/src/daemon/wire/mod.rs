@@ -8,6 +8,8 @@
 //! * [`outbound`]: an [`super::io::Actuation`] into HIL_ACTUATOR_CONTROLS, an
 //!   [`super::io::Out`] into its messages;
 //! * [`mission`]: the MISSION_* and GPS origin messages, both ways;
+//! * [`sensors`]: HIL_SENSOR, VISION_SPEED_ESTIMATE, GPS_INPUT in (the sensor suite),
+//!   ESTIMATOR_STATUS and SYS_STATUS's sensor bits out;
 //! * [`px4`]: what differs on a link configured in PX4's convention ([`Convention`]);
 //! * here: the id of each message a ground station can name (MAV_CMD_REQUEST_MESSAGE,
 //!   MAV_CMD_SET_MESSAGE_INTERVAL), taken from rust-mavlink.
@@ -27,6 +29,7 @@ pub mod mission;
 pub mod outbound;
 pub mod px4;
 pub mod raw;
+pub mod sensors;
 pub mod station;
 
 /// The conventions a ground-station link speaks (`ADDRESS,convention=NAME` in
@@ -110,6 +113,7 @@ pub fn message_id(m: Message) -> u32 {
             Stream::SystemTime => mav::SYSTEM_TIME_DATA::ID,
             Stream::Battery => mav::BATTERY_STATUS_DATA::ID,
             Stream::Home => mav::HOME_POSITION_DATA::ID,
+            Stream::EstimatorStatus => mav::ESTIMATOR_STATUS_DATA::ID,
         },
         Message::Version => mav::AUTOPILOT_VERSION_DATA::ID,
         Message::Origin => mav::GPS_GLOBAL_ORIGIN_DATA::ID,
@@ -153,6 +157,7 @@ mod tests {
                     load: 0,
                     prearm_ok: true,
                     battery: None,
+                    sensors: Default::default(),
                 },
                 Stream::Attitude => Out::Attitude {
                     t_ms: 0,
@@ -214,6 +219,7 @@ mod tests {
                     pos: [0.0; 3],
                     t_us: 0,
                 },
+                Stream::EstimatorStatus => Out::EstimatorStatus(Default::default()),
             },
             Message::Version => Out::AutopilotVersion { system_id: 1 },
             Message::Origin => Out::Origin {

@@ -140,20 +140,27 @@ pub fn encode(out: &Out) -> Vec<MavMessage> {
             load,
             prearm_ok,
             battery,
+            sensors,
         } => {
             use MavSysStatusSensor as S;
-            let mut present = S::MAV_SYS_STATUS_SENSOR_VISION_POSITION
+            // The ideal position sensor is present unless the loop flies on the fused
+            // estimate; the suite's own bits are `sensors::suite_bits`.
+            let (suite, suite_health) = super::sensors::suite_bits(sensors);
+            let mut present = suite
                 | S::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
                 | S::MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
                 | S::MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
                 | S::MAV_SYS_STATUS_SENSOR_YAW_POSITION
                 | S::MAV_SYS_STATUS_PREARM_CHECK;
+            if !sensors.fused {
+                present |= S::MAV_SYS_STATUS_SENSOR_VISION_POSITION;
+            }
             if battery.is_some() {
                 present |= S::MAV_SYS_STATUS_SENSOR_BATTERY;
             }
             // Healthy geofence bit while no fence exists, as ArduPilot reports it (MAVProxy
             // announces a "fence breach" otherwise).
-            let mut health = present | S::MAV_SYS_STATUS_GEOFENCE;
+            let mut health = (present - suite) | suite_health | S::MAV_SYS_STATUS_GEOFENCE;
             if !sensor_ok {
                 health.remove(S::MAV_SYS_STATUS_SENSOR_VISION_POSITION);
             }
@@ -178,6 +185,7 @@ pub fn encode(out: &Out) -> Vec<MavMessage> {
                 ..Default::default()
             }))
         }
+        Out::EstimatorStatus(r) => one(super::sensors::estimator_status(r)),
         Out::Attitude {
             t_ms,
             yaw,
