@@ -21,6 +21,9 @@ pub enum ObserverConfig {
     Leso {
         /// Bandwidth w (rad/s).
         bandwidth: f64,
+        /// Also estimate the disturbance's rate (a fourth state; `eso.rs`).
+        #[serde(default)]
+        rate: bool,
     },
     /// Fuzzy adaptive ESO.
     Faeso {
@@ -30,6 +33,9 @@ pub enum ObserverConfig {
         bandwidth: [f64; 2],
         /// Time constant zeta of the innovation filter, eq (13) (s).
         zeta: f64,
+        /// Also estimate the disturbance's rate (a fourth state; `eso.rs`).
+        #[serde(default)]
+        rate: bool,
     },
 }
 
@@ -162,6 +168,8 @@ pub struct ControllerSpec {
     pub name: String,
     /// Observer bandwidth policy.
     pub observer: Bandwidth,
+    /// The observer also estimates the disturbance's rate (a fourth state).
+    pub observer_rate: bool,
     /// Law.
     pub law: LawSpec,
 }
@@ -188,16 +196,20 @@ impl ControllerConfig {
                 t.check(&mut p, field, v);
             }
         }
-        let observer = match self.observer {
-            ObserverConfig::Leso { bandwidth } => Bandwidth::Fixed(bandwidth),
+        let (observer, observer_rate) = match self.observer {
+            ObserverConfig::Leso { bandwidth, rate } => (Bandwidth::Fixed(bandwidth), rate),
             ObserverConfig::Faeso {
                 error,
                 bandwidth,
                 zeta,
-            } => Bandwidth::Fuzzy {
-                scheduler: scheduler(&mut p, "observer", error, bandwidth),
-                zeta,
-            },
+                rate,
+            } => (
+                Bandwidth::Fuzzy {
+                    scheduler: scheduler(&mut p, "observer", error, bandwidth),
+                    zeta,
+                },
+                rate,
+            ),
         };
         let law = match self.law {
             LawConfig::Dsc { k1, k2, filter } => LawSpec::Dsc {
@@ -248,6 +260,7 @@ impl ControllerConfig {
         p.finish(ControllerSpec {
             name: self.name.clone(),
             observer,
+            observer_rate,
             law,
         })
     }

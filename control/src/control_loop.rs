@@ -208,6 +208,16 @@ impl ControlLoop {
         }
     }
 
+    /// The navigation filter corrected its estimate of the past (a delayed fix): the
+    /// measurements since the fix's time of validity were off by `d_pos` (m, rad)
+    /// growing at `d_vel` (m/s, rad/s). The observer's state takes the correction
+    /// ([`crate::eso::Observer::correct`]); the disturbance estimate, and so the fault
+    /// detector's residual, do not see it. Call it between steps, with the estimate's
+    /// change across the fix at the same time.
+    pub fn correct(&mut self, d_pos: &Vector4, d_vel: &Vector4) {
+        self.controller.correct(d_pos, d_vel);
+    }
+
     /// New gains of the same scheme (or a new scheme), the estimate kept.
     pub fn retune(&mut self, spec: &ControllerSpec) {
         self.controller.retune(spec);

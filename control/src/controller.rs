@@ -78,7 +78,11 @@ impl Controller {
         Controller {
             name: spec.name.clone(),
             vehicle,
-            observer: Observer::new(vehicle, spec.observer),
+            observer: {
+                let mut o = Observer::new(vehicle, spec.observer);
+                o.set_rate(spec.observer_rate);
+                o
+            },
             law,
             applied: Vector4::zeros(),
             commanded: Vector4::zeros(),
@@ -128,6 +132,7 @@ impl Controller {
     /// losing the estimate or the law's state; a scheme of another kind replaces the law.
     pub fn retune(&mut self, spec: &ControllerSpec) {
         self.observer.set_policy(spec.observer);
+        self.observer.set_rate(spec.observer_rate);
         self.name = spec.name.clone();
         match (&mut self.law, spec.law) {
             (Law::Dsc(d), LawSpec::Dsc { k1, k2, filter }) => d.set_gains(k1, k2, filter),
@@ -155,6 +160,11 @@ impl Controller {
     /// Moves the position estimate by `d` (m, rad): the sensor's frame moved for good.
     pub fn shift(&mut self, d: &Vector4) {
         self.observer.shift(d);
+    }
+
+    /// A correction of the measurement's past (see [`Observer::correct`]).
+    pub fn correct(&mut self, d_pos: &Vector4, d_vel: &Vector4) {
+        self.observer.correct(d_pos, d_vel);
     }
 
     /// Runs the observer only, keeping the applied force: for measurements between two

@@ -23,6 +23,24 @@
 //! The innovation `e_y = y - y_hat` of eq (13) is the a-priori one (`y_k` minus the
 //! prediction), the quantity the continuous observer feeds back.
 //!
+//! # The rate-extended observer
+//! With `rate` on, the chain has a fourth state, the disturbance's rate:
+//! `x3' = x4, x4' = 0`, so a disturbance moving at a constant rate (a ramp) is followed
+//! with no steady lag, where the third-order observer lags it by `3 d' / w`. The same
+//! current discretization (the chain integrated exactly over the step, then corrected)
+//! with all four error poles at `beta = exp(-w h)`:
+//!
+//! ```text
+//! l1 = 1 - beta^4,   l2 = (1 - beta)^2 (11 beta^2 + 14 beta + 11) / (6 h),
+//! l3 = 2 (1 - beta)^3 (1 + beta) / h^2,   l4 = (1 - beta)^4 / h^3
+//! ```
+//!
+//! from `det(z I - (I - L C) Phi) = (z - beta)^4` (solved symbolically;
+//! `eso_tests.rs` checks the poles numerically). As `h -> 0` these tend to the
+//! continuous `L = [4w, 6w^2, 4w^3, w^4]`. The price is noise: at one bandwidth the
+//! fourth-order observer passes more of the measurement noise into `x3` (its gain
+//! from `y` to `x3` peaks higher), so it is judged at its own bandwidth.
+//!
 //! # FAESO
 //! `|e_y|` is low-passed by eq (13), `zeta e_bar' + e_bar = e_y`, taken literally: zeta
 //! is a time constant (s), discretized exactly (`e_bar += (1 - exp(-h/zeta)) (e_y -
@@ -60,6 +78,9 @@ pub struct Estimate {
     pub bandwidth: Vector4,
     /// Filtered innovation `e_bar_y` (m, rad).
     pub innovation: Vector4,
+    /// `x4_hat`: the disturbance's rate (m/s^3, rad/s^3); zero unless the observer
+    /// estimates it.
+    pub disturbance_rate: Vector4,
 }
 
 /// One ESO per channel (x, y, z, psi), sharing the nominal model `f(x_hat)` of eq (9).
@@ -67,6 +88,8 @@ pub struct Estimate {
 pub struct Observer {
     vehicle: Vehicle,
     policy: Bandwidth,
+    /// The fourth state, the disturbance's rate, is estimated.
+    rate: bool,
     est: Estimate,
     started: bool,
 }
@@ -77,9 +100,23 @@ impl Observer {
         Observer {
             vehicle,
             policy,
+            rate: false,
             est: Estimate::default(),
             started: false,
         }
+    }
+
+    /// With `rate`, the disturbance's rate is a fourth state; without, it is dropped.
+    pub fn set_rate(&mut self, rate: bool) {
+        self.rate = rate;
+        if !rate {
+            self.est.disturbance_rate = Vector4::zeros();
+        }
+    }
+
+    /// Whether the disturbance's rate is estimated.
+    pub fn estimates_rate(&self) -> bool {
+        self.rate
     }
 
     /// Changes the bandwidth policy, keeping the estimate.
@@ -120,13 +157,35 @@ impl Observer {
             return e.pos;
         }
         let acc = e.disturbance + self.vehicle.earth_drift(e.pos[3], &e.vel) + u;
-        e.pos + e.vel * dt + acc * (0.5 * dt * dt)
+        e.pos + e.vel * dt + acc * (0.5 * dt * dt) + e.disturbance_rate * (dt * dt * dt / 6.0)
     }
 
     /// Moves the position estimate by `d` (m, rad), keeping velocity and disturbance:
     /// the sensor's frame moved for good.
     pub fn shift(&mut self, d: &Vector4) {
         self.est.pos += d;
+    }
+
+    /// Takes in a correction of the measurement's past, as a navigation filter makes when
+    /// a delayed position fix arrives: the measurements since the fix's time of
+    /// validity were off by `d_pos` (m, rad) growing at `d_vel` (m/s, rad/s), and
+    /// from now on they are not. The position and velocity estimates move by the
+    /// correction; the disturbance estimate and the filtered innovation stay.
+    ///
+    /// This is the observer's delayed-measurement form for a correction of that shape
+    /// (docs/navigation.md, "The observer and delayed fixes"): the error dynamics are
+    /// linear in the measurement and the extended chain follows an offset and a ramp
+    /// with no steady error, so an observer fed the corrected measurements would hold
+    /// exactly this state once its transient is over (`w (t - t_valid) >> 1`).
+    /// Fed as a new measurement instead, the step would go through the error dynamics
+    /// into the disturbance estimate, `w^2 d_pos` at its peak: a force the vehicle does
+    /// not feel.
+    pub fn correct(&mut self, d_pos: &Vector4, d_vel: &Vector4) {
+        if !self.started {
+            return;
+        }
+        self.est.pos += d_pos;
+        self.est.vel += d_vel;
     }
 
     /// Takes in the measurement `y` (m, rad) made `dt` (s) after the previous one;
@@ -148,8 +207,9 @@ impl Observer {
         let h = dt;
         let e = &mut self.est;
         let acc = e.disturbance + self.vehicle.earth_drift(e.pos[3], &e.vel) + u;
-        let pos = e.pos + e.vel * h + acc * (0.5 * h * h);
-        let vel = e.vel + acc * h;
+        let j = e.disturbance_rate;
+        let pos = e.pos + e.vel * h + acc * (0.5 * h * h) + j * (h * h * h / 6.0);
+        let vel = e.vel + acc * h + j * (0.5 * h * h);
         let mut innov = y - pos;
         innov[3] = wrap_angle(innov[3]);
         match self.policy {
@@ -161,6 +221,17 @@ impl Observer {
                     e.bandwidth[i] = scheduler.eval(e.innovation[i].abs());
                 }
             }
+        }
+        if self.rate {
+            e.disturbance += j * h;
+            for i in 0..4 {
+                let [l1, l2, l3, l4] = rate_gains(e.bandwidth[i], h);
+                e.pos[i] = pos[i] + l1 * innov[i];
+                e.vel[i] = vel[i] + l2 * innov[i];
+                e.disturbance[i] += l3 * innov[i];
+                e.disturbance_rate[i] += l4 * innov[i];
+            }
+            return;
         }
         for i in 0..4 {
             let [l1, l2, l3] = gains(e.bandwidth[i], h);
@@ -190,229 +261,21 @@ pub fn gains(w: f64, h: f64) -> [f64; 3] {
     ]
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use nalgebra::{Matrix3, Vector3};
-
-    fn error_matrix(w: f64, h: f64) -> Matrix3<f64> {
-        let [l1, l2, l3] = gains(w, h);
-        let phi = Matrix3::new(1.0, h, 0.5 * h * h, 0.0, 1.0, h, 0.0, 0.0, 1.0);
-        let l = Vector3::new(l1, l2, l3);
-        (Matrix3::identity() - l * Vector3::new(1.0, 0.0, 0.0).transpose()) * phi
-    }
-
-    /// The characteristic polynomial of the error dynamics is `(z - beta)^3`.
-    #[test]
-    fn poles_sit_at_exp_minus_w_h() {
-        for (w, h) in [
-            (5.0, 1e-3),
-            (25.0, 1e-3),
-            (25.0, 5e-3),
-            (25.0, 0.1),
-            (5.0, 1.0),
-        ] {
-            let a = error_matrix(w, h);
-            let b: f64 = (-w * h).exp();
-            // Coefficients of det(zI - A) = z^3 - tr z^2 + c2 z - det.
-            let tr = a.trace();
-            let c2 = a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)] + a[(0, 0)] * a[(2, 2)]
-                - a[(0, 2)] * a[(2, 0)]
-                + a[(1, 1)] * a[(2, 2)]
-                - a[(1, 2)] * a[(2, 1)];
-            let det = a.determinant();
-            assert!((tr - 3.0 * b).abs() < 1e-9, "w={w} h={h}");
-            assert!((c2 - 3.0 * b * b).abs() < 1e-9);
-            assert!((det - b * b * b).abs() < 1e-9);
-        }
-    }
-
-    /// Forward Euler of eq (12) rings for w h > 1 and diverges for w h >= 2; the
-    /// discretization used here decays for every w h.
-    #[test]
-    fn stays_stable_where_forward_euler_does_not() {
-        let euler = |w: f64, h: f64| {
-            let a = Matrix3::new(
-                -3.0 * w,
-                1.0,
-                0.0,
-                -3.0 * w * w,
-                0.0,
-                1.0,
-                -w * w * w,
-                0.0,
-                0.0,
-            );
-            Matrix3::identity() + a * h
-        };
-        let radius = |m: Matrix3<f64>| {
-            m.complex_eigenvalues()
-                .iter()
-                .map(|z| z.norm())
-                .fold(0.0, f64::max)
-        };
-        for wh in [0.5, 1.5, 2.0, 4.0] {
-            let (w, h) = (25.0, wh / 25.0);
-            assert!(radius(error_matrix(w, h)) < 1.0, "current ESO at wh = {wh}");
-        }
-        // A triple pole at -1 (wh = 2) is not asymptotically stable; at wh = 4 it is at -3.
-        assert!(radius(euler(25.0, 2.0 / 25.0)) > 1.0 - 1e-4);
-        assert!(radius(euler(25.0, 4.0 / 25.0)) > 2.9);
-        // Euler's poles are all at 1 - wh: negative (ringing) past wh = 1.
-        let e = euler(25.0, 1.5 / 25.0);
-        assert!(e.complex_eigenvalues().iter().all(|z| z.re < 0.0));
-    }
-
-    /// A unit point mass moving along x under a known disturbance acceleration
-    /// `d(t) = 0.5 sin t + 0.2` (f = 0 for this vehicle: no damping, no rotation).
-    fn point_mass() -> Vehicle {
-        Vehicle {
-            inertia: Vector4::repeat(1.0),
-            linear: Vector4::zeros(),
-            quadratic: Vector4::zeros(),
-            weight_minus_buoyancy: 0.0,
-        }
-    }
-    fn d(t: f64) -> f64 {
-        0.5 * t.sin() + 0.2
-    }
-    fn x_true(t: f64) -> f64 {
-        0.1 * t * t + 0.5 * (t - t.sin())
-    }
-
-    /// Runs the discrete observer at step h for 10 s, returning (t, x3_hat) samples.
-    fn discrete_run(w: f64, h: f64) -> Vec<(f64, f64)> {
-        let mut obs = Observer::new(point_mass(), Bandwidth::Fixed(w));
-        let n = (10.0 / h).round() as usize;
-        (0..=n)
-            .map(|k| {
-                let t = k as f64 * h;
-                obs.update(
-                    &Vector4::new(x_true(t), 0.0, 0.0, 0.0),
-                    &Vector4::zeros(),
-                    h,
-                );
-                (t, obs.estimate().disturbance[0])
-            })
-            .collect()
-    }
-
-    /// The continuous observer of eq (12), integrated by RK4 at 1e-5 s.
-    fn continuous_x3(w: f64, t_end: f64) -> f64 {
-        let h = 1e-5;
-        let l = [3.0 * w, 3.0 * w * w, w * w * w];
-        let rhs = |t: f64, x: [f64; 3]| {
-            let e = x_true(t) - x[0];
-            [x[1] + l[0] * e, x[2] + l[1] * e, l[2] * e]
-        };
-        let mut x = [0.0; 3];
-        let n = (t_end / h).round() as usize;
-        for k in 0..n {
-            let t = k as f64 * h;
-            let add = |a: [f64; 3], b: [f64; 3], s: f64| {
-                [a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2]]
-            };
-            let k1 = rhs(t, x);
-            let k2 = rhs(t + h / 2.0, add(x, k1, h / 2.0));
-            let k3 = rhs(t + h / 2.0, add(x, k2, h / 2.0));
-            let k4 = rhs(t + h, add(x, k3, h));
-            for i in 0..3 {
-                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            }
-        }
-        x[2]
-    }
-
-    /// The disturbance estimate converges to the true disturbance within the lag of a
-    /// third-order observer (about 3/w of a period for a sine), and at w = 25 the discrete
-    /// observer at 1 ms and at 5 ms stays close to the continuous one.
-    #[test]
-    fn converges_on_a_known_disturbance_and_matches_the_continuous_observer() {
-        for w in [5.0, 25.0] {
-            let run = discrete_run(w, 1e-3);
-            let worst = run
-                .iter()
-                .filter(|(t, _)| *t > 3.0)
-                .map(|(t, x3)| (x3 - d(*t)).abs())
-                .fold(0.0, f64::max);
-            assert!(worst < 0.5 * 3.2 / w, "w = {w}: worst error {worst}");
-        }
-        for h in [1e-3, 5e-3] {
-            let run = discrete_run(25.0, h);
-            for t_end in [2.0, 5.0, 10.0] {
-                let k = (t_end / h).round() as usize;
-                let (t, disc) = run[k];
-                let cont = continuous_x3(25.0, t);
-                assert!(
-                    (disc - cont).abs() < 0.4 * h,
-                    "h = {h}, t = {t}: discrete {disc} vs continuous {cont}"
-                );
-            }
-        }
-    }
-
-    /// One update worked out by hand: w = 10, h = 0.01, a unit point mass at rest,
-    /// u = 0.5, then y = 0.001.
-    #[test]
-    fn one_update_by_hand() {
-        let mut obs = Observer::new(point_mass(), Bandwidth::Fixed(10.0));
-        obs.update(&Vector4::zeros(), &Vector4::zeros(), 0.01);
-        let u = Vector4::new(0.5, 0.0, 0.0, 0.0);
-        obs.update(&Vector4::new(0.001, 0.0, 0.0, 0.0), &u, 0.01);
-        let b: f64 = (-0.1f64).exp();
-        let (l1, l2, l3) = (
-            1.0 - b * b * b,
-            1.5 * (1.0 - b).powi(2) * (1.0 + b) / 0.01,
-            (1.0 - b).powi(3) / 1e-4,
-        );
-        // Prediction: x1 = h^2/2 u = 2.5e-5, x2 = h u = 0.005; innovation 9.75e-4.
-        let e = 0.001 - 2.5e-5;
-        let est = obs.estimate();
-        assert!((est.pos[0] - (2.5e-5 + l1 * e)).abs() < 1e-15);
-        assert!((est.vel[0] - (0.005 + l2 * e)).abs() < 1e-13);
-        assert!((est.disturbance[0] - l3 * e).abs() < 1e-12);
-        assert_eq!(est.bandwidth, Vector4::repeat(10.0));
-    }
-
-    /// The FAESO raises its bandwidth when the filtered innovation grows, and its
-    /// filter follows eq (13) with the time constant zeta.
-    #[test]
-    fn faeso_adapts_through_the_filtered_innovation() {
-        let scheduler = FuzzyScheduler::new([0.0, 2e-3], [5.0, 25.0], "t").unwrap();
-        let mut obs = Observer::new(
-            point_mass(),
-            Bandwidth::Fuzzy {
-                scheduler,
-                zeta: 5.0,
-            },
-        );
-        let h = 1e-3;
-        obs.update(&Vector4::zeros(), &Vector4::zeros(), h);
-        assert!((obs.estimate().bandwidth[0] - (5.0 + 20.0 / 12.0)).abs() < 1e-12);
-        // A constant offset of 1 cm on x: the observer's first innovation is 0.01 and
-        // the filter moves by (1 - e^(-h/zeta)) of it.
-        obs.update(&Vector4::new(0.01, 0.0, 0.0, 0.0), &Vector4::zeros(), h);
-        let a = 1.0 - (-h / 5.0f64).exp();
-        assert!((obs.estimate().innovation[0] - a * 0.01).abs() < 1e-15);
-        // An unknown constant acceleration of 3 m/s^2: the bandwidth goes up.
-        let mut obs = Observer::new(
-            point_mass(),
-            Bandwidth::Fuzzy {
-                scheduler,
-                zeta: 5.0,
-            },
-        );
-        let mut w_max: f64 = 0.0;
-        for k in 0..20_000 {
-            let t = k as f64 * h;
-            obs.update(
-                &Vector4::new(1.5 * t * t, 0.0, 0.0, 0.0),
-                &Vector4::zeros(),
-                h,
-            );
-            w_max = w_max.max(obs.estimate().bandwidth[0]);
-        }
-        assert!(w_max > 10.0, "{w_max}");
-        assert!((obs.estimate().disturbance[0] - 3.0).abs() < 1e-3);
-    }
+/// Current-estimator gains of the rate-extended observer, the four error poles at
+/// `exp(-w h)`.
+#[inline]
+pub fn rate_gains(w: f64, h: f64) -> [f64; 4] {
+    let beta = (-w * h).exp();
+    let q = 1.0 - beta;
+    let b2 = beta * beta;
+    [
+        1.0 - b2 * b2,
+        q * q * (11.0 * b2 + 14.0 * beta + 11.0) / (6.0 * h),
+        2.0 * q * q * q * (1.0 + beta) / (h * h),
+        q * q * q * q / (h * h * h),
+    ]
 }
+
+#[cfg(test)]
+#[path = "eso_tests.rs"]
+mod tests;

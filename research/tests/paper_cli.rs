@@ -116,3 +116,46 @@ fn bad_arguments_and_config_give_clear_errors() {
     assert!(err.contains("controllers.toml"), "{err}");
     let _ = std::fs::remove_dir_all(d);
 }
+
+#[test]
+fn candidates_run_beside_the_paper_and_a_duplicate_name_is_refused() {
+    let out = tmpdir("also");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("candidates/rate-observer.toml");
+    let r = paper(
+        &out,
+        &[
+            "--also",
+            file.to_str().unwrap(),
+            "--duration",
+            "5",
+            "--csv-rate",
+            "0",
+        ],
+    );
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("paper.json")).unwrap()).unwrap();
+    let rows = v["controllers"].as_array().unwrap();
+    assert_eq!(
+        rows.len(),
+        3 * 8,
+        "the paper's five and three candidates, S1-S3"
+    );
+    let tables = std::fs::read_to_string(out.join("tables.md")).unwrap();
+    assert!(tables.contains("| FADSC+RLESO25 |"), "{tables}");
+    assert!(tables.contains("Below PD: other schemes"));
+
+    let dup = tmpdir("dup");
+    let text = "[[controller]]\nname = \"PD\"\nobserver = { kind = \"leso\", bandwidth = 5.0 }\n\
+                law = { kind = \"pd\", kp = [1.0, 1.0, 1.0, 1.0], kd = [1.0, 1.0, 1.0, 1.0] }\n";
+    std::fs::create_dir_all(&dup).unwrap();
+    let path = dup.join("dup.toml");
+    std::fs::write(&path, text).unwrap();
+    let r = paper(&dup.join("out"), &["--also", path.to_str().unwrap()]);
+    assert!(!r.status.success());
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("\"PD\" is already in the controllers file"),
+        "{err}"
+    );
+}

@@ -298,7 +298,7 @@ impl ObserverConfig {
 
     fn slot(&mut self, key: &str, i: Option<usize>) -> Option<&mut f64> {
         match (self, key) {
-            (ObserverConfig::Leso { bandwidth }, "bandwidth") => one(bandwidth, i),
+            (ObserverConfig::Leso { bandwidth, .. }, "bandwidth") => one(bandwidth, i),
             (ObserverConfig::Faeso { error, .. }, "error") => at(error, i),
             (ObserverConfig::Faeso { bandwidth, .. }, "bandwidth") => at(bandwidth, i),
             (ObserverConfig::Faeso { zeta, .. }, "zeta") => one(zeta, i),

@@ -39,6 +39,10 @@ struct Cli {
     /// Use this controllers file instead of controllers.toml (e.g. for an ablation).
     #[arg(long)]
     controllers: Option<PathBuf>,
+    /// Also run the schemes of this controllers file in Scenarios 1-3, tabulated below
+    /// the paper's five (candidates for the default; repeatable).
+    #[arg(long)]
+    also: Vec<PathBuf>,
     /// Sensitivity study: replace the paper's noise sigma (1e-5 m and rad) by this
     /// value in every scenario (0 = no noise).
     #[arg(long)]
@@ -65,10 +69,13 @@ fn run(cli: Cli) -> Result<()> {
         "--csv-rate must be >= 0"
     );
     let started = Instant::now();
-    let inputs = match (&cli.config, &cli.controllers) {
+    let mut inputs = match (&cli.config, &cli.controllers) {
         (None, None) => Inputs::embedded()?,
         (dir, ctl) => Inputs::new(dir.clone(), ctl.clone())?,
     };
+    for path in &cli.also {
+        inputs.add_controllers(path)?;
+    }
     let mut jobs = paper::jobs(&inputs)?;
     if let Some(sigma) = cli.noise_sigma {
         anyhow::ensure!(

@@ -53,6 +53,25 @@ impl Inputs {
         Ok(inputs)
     }
 
+    /// Adds the schemes of another controllers file (read from disk), e.g. candidates
+    /// run beside the paper's; a name already present is refused.
+    pub fn add_controllers(&mut self, path: &Path) -> Result<(), Error> {
+        let text = std::fs::read_to_string(path).map_err(|error| model::Error::Io {
+            path: path.to_path_buf(),
+            error,
+        })?;
+        let file: ControllersFile = model::config::parse_toml(&text, path)?;
+        let specs = file.validate().map_err(|e| e.in_file(path))?;
+        if let Some(dup) = specs.iter().find(|s| self.names().any(|n| n == s.name)) {
+            return Err(Error::Variant {
+                name: path.display().to_string(),
+                message: format!("scheme {:?} is already in the controllers file", dup.name),
+            });
+        }
+        self.controllers.extend(specs);
+        Ok(())
+    }
+
     fn root(&self) -> PathBuf {
         self.dir.clone().unwrap_or_else(|| PathBuf::from(ROOT))
     }
@@ -70,6 +89,11 @@ impl Inputs {
     pub fn scenario(&self, name: &str) -> Result<Scenario, Error> {
         let path = self.root().join("scenarios").join(format!("{name}.toml"));
         Ok(Scenario::load_with(&path, &|p: &Path| self.read(p))?)
+    }
+
+    /// Every scheme of the controllers file, in its order.
+    pub fn names(&self) -> impl Iterator<Item = &str> {
+        self.controllers.iter().map(|c| c.name.as_str())
     }
 
     /// The controller scheme called `name`.

@@ -89,7 +89,17 @@ pub struct Options {
     pub threads: usize,
 }
 
-/// The 21 runs, in report order.
+/// The schemes of the controllers file that are neither the paper's five nor one of
+/// Section 5.1's observers: candidates run beside them in Scenarios 1-3 (issue 13).
+pub fn extra_schemes(inputs: &Inputs) -> Vec<String> {
+    inputs
+        .names()
+        .filter(|n| !SCHEMES.contains(n) && !OBSERVERS.iter().any(|(_, s)| s == n))
+        .map(str::to_string)
+        .collect()
+}
+
+/// The 21 runs, in report order, then the extra schemes' (see [`extra_schemes`]).
 pub fn jobs(inputs: &Inputs) -> Result<Vec<Job>, crate::Error> {
     let mut jobs = Vec::new();
     for scale in OBSERVER_SCALES {
@@ -105,7 +115,12 @@ pub fn jobs(inputs: &Inputs) -> Result<Vec<Job>, crate::Error> {
     }
     for n in 1..=3u8 {
         let scenario = inputs.scenario(&format!("paper_s{n}"))?;
-        for scheme in SCHEMES {
+        let extra = extra_schemes(inputs);
+        for scheme in SCHEMES
+            .iter()
+            .copied()
+            .chain(extra.iter().map(String::as_str))
+        {
             jobs.push(Job {
                 group: Group::Controllers { scenario: n },
                 label: scheme.to_string(),

@@ -86,8 +86,21 @@ impl Report {
             .find(|r| r.scenario == scenario && r.controller == controller)
     }
 
+    /// The Section 5.2 schemes in report order: the paper's five, then any other scheme
+    /// of the controllers file that was run.
+    pub fn schemes(&self) -> Vec<&str> {
+        let mut out: Vec<&str> = SCHEMES.to_vec();
+        for r in &self.controllers {
+            if !out.contains(&r.controller.as_str()) {
+                out.push(&r.controller);
+            }
+        }
+        out
+    }
+
     /// The tables as Markdown (printed by `paper` and pasted into README).
     pub fn tables(&self) -> String {
+        let schemes = self.schemes();
         let mut s = String::new();
         let _ = writeln!(
             s,
@@ -129,7 +142,7 @@ impl Report {
             "| scheme | RMSET S1 | RMSET S2 | RMSET S3 | INT S1 | INT S2 | INT S3 |"
         );
         let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|");
-        for scheme in SCHEMES {
+        for &scheme in &schemes {
             let mut line = format!("| {scheme} |");
             for pick in [
                 |r: &ControllerRow| (r.rmset, 3),
@@ -149,6 +162,13 @@ impl Report {
             let _ = writeln!(s, "{line}");
         }
         let _ = writeln!(s, "\n(sat): a thruster reached its limit during the run.\n");
+        if schemes.len() > SCHEMES.len() {
+            let _ = writeln!(
+                s,
+                "Below PD: other schemes of the controllers file, not the paper's; the \
+                 claims are about the paper's five.\n"
+            );
+        }
         let _ = writeln!(
             s,
             "Beyond the paper's metrics: RMSET over t >= 10 s (m s^1/2), largest |e| over \
@@ -160,7 +180,7 @@ impl Report {
         );
         let _ = writeln!(s, "|---|---:|---:|---|---:|");
         for n in 1..=3 {
-            for scheme in SCHEMES {
+            for &scheme in &schemes {
                 if let Some(r) = self.row(n, scheme) {
                     let e = r.max_error_after_10s;
                     let _ = writeln!(
