@@ -36,7 +36,7 @@ fn file(name: &str) -> Value {
 }
 
 /// Keys of `config/autopilot.toml` that are not tunables declared with a range, and why.
-const NOT_DECLARED: [(&str, &str); 8] = [
+const NOT_DECLARED: [(&str, &str); 9] = [
     ("mavlink.", "the MAVLink identity, fixed at start"),
     ("links.", "the links, opened at start"),
     ("vehicle.", "files, the scheme by name (CTRL_SCHEME)"),
@@ -45,6 +45,7 @@ const NOT_DECLARED: [(&str, &str); 8] = [
     ("realtime.", "the control thread, set up at start"),
     ("control.allocation", "an algorithm, set at start"),
     ("mission.reach", "a planning rule, set at start"),
+    ("sensing.correct_observer", "an ablation, set at start"),
 ];
 
 /// Declared tunables of `config/autopilot.toml` without a parameter, and why.

@@ -16,6 +16,9 @@ use crate::quality::{Reason, Verdict};
 /// Largest heading variance kept (rad^2): beyond this the heading is simply unknown.
 const MAX_HEADING_VAR: f64 = 10.0;
 
+/// Longest interval one magnetometer sample's heading correction stands for (s).
+const MAX_MAG_INTERVAL: f64 = 0.1;
+
 /// Smallest horizontal field that gives a heading (gauss).
 const MIN_HORIZONTAL_FIELD: f64 = 0.02;
 
@@ -33,6 +36,10 @@ pub(crate) struct Ahrs {
     rate: Vector3<f64>,
     /// Last integration step (s).
     dt: f64,
+    /// Time since the last magnetometer sample (s), at most `MAX_MAG_INTERVAL`.
+    since_mag: f64,
+    /// Tilt variance per axis (rad^2): the alignment's, decaying with the tilt loop.
+    tilt_var: f64,
     streak: Streak,
     /// Last normalized heading innovation squared.
     pub(crate) last_nis: Option<f64>,
@@ -56,6 +63,8 @@ impl Ahrs {
             p: Matrix2::zeros(),
             rate: Vector3::zeros(),
             dt: 0.0,
+            since_mag: 0.0,
+            tilt_var: 0.0,
             streak: Streak::default(),
             last_nis: None,
             last_innovation: 0.0,
@@ -89,6 +98,13 @@ impl Ahrs {
     pub(crate) fn yaw_rate(&self) -> f64 {
         let (roll, pitch, _) = self.euler();
         (self.rate.y * roll.sin() + self.rate.z * roll.cos()) / pitch.cos().max(0.1)
+    }
+
+    /// Tilt variance per axis (rad^2): `(accel_tolerance / g)^2` at alignment, times
+    /// `(1 - kp dt)^2` per corrected step, plus the gyro's white noise. Only its
+    /// decay after the alignment matters (the horizontal filter's process noise).
+    pub(crate) fn tilt_var(&self) -> f64 {
+        self.tilt_var
     }
 
     /// Heading 1-sigma (rad).
@@ -127,13 +143,18 @@ impl Ahrs {
         self.q = UnitQuaternion::from_euler_angles(roll, pitch, yaw);
         let s = cfg.mag_noise / h;
         self.p = Matrix2::new(s * s, 0.0, 0.0, cfg.gyro_bias_sigma * cfg.gyro_bias_sigma);
+        // Aligned on a specific force within the tolerance of g: the vehicle may have
+        // been accelerating by that much.
+        self.tilt_var = (cfg.accel_tolerance / env.gravity).powi(2);
         self.aligned = true;
         true
     }
 
     /// One IMU step of `dt` seconds. `mag` is the field when the sample's
     /// magnetometer part passed its range checks; `vel` the horizontal velocity in
-    /// the level frame (m/s) for the centripetal correction. Returns the
+    /// the level frame (m/s) for the centripetal correction, `lin` its rate of change
+    /// `[u_dot, v_dot]` (m/s^2): both are removed from the specific force before it
+    /// corrects the tilt. Returns the
     /// magnetometer verdict (`None`: no magnetometer in the sample) and whether this
     /// step aligned the filter.
     pub(crate) fn step(
@@ -143,6 +164,7 @@ impl Ahrs {
         accel: &Vector3<f64>,
         mag: Option<&Vector3<f64>>,
         vel: [f64; 2],
+        lin: [f64; 2],
     ) -> (Option<Verdict>, bool) {
         let (cfg, env) = (self.cfg, self.env);
         if !self.aligned {
@@ -154,19 +176,24 @@ impl Ahrs {
             return (aligned.then_some(Verdict::Accepted), aligned);
         }
         self.dt = dt;
+        self.since_mag = (self.since_mag + dt).min(MAX_MAG_INTERVAL);
         let omega = gyro - self.bias;
         self.rate = omega;
         let down_pred = self.q.inverse() * down();
 
         // Tilt: the measured down direction against the predicted one.
         let v_body = Vector3::new(vel[0], vel[1], 0.0);
-        let gravity_part = accel - omega.cross(&v_body);
+        let gravity_part = accel - omega.cross(&v_body) - Vector3::new(lin[0], lin[1], 0.0);
         let mut sigma_tilt = Vector3::zeros();
         let g_norm = gravity_part.norm();
-        if (g_norm - env.gravity).abs() <= cfg.accel_tolerance {
+        let decay = if (g_norm - env.gravity).abs() <= cfg.accel_tolerance {
             let down_meas = -gravity_part / g_norm;
             sigma_tilt = down_meas.cross(&down_pred);
-        }
+            (1.0 - cfg.tilt_kp * dt).max(0.0)
+        } else {
+            1.0
+        };
+        self.tilt_var = (decay * decay * self.tilt_var + cfg.gyro_noise.powi(2) * dt).min(1.0);
 
         // Heading: tilt-compensated magnetometer against the estimate.
         let mut verdict = None;
@@ -187,7 +214,11 @@ impl Ahrs {
                 if nis <= chi2 {
                     self.streak.clear();
                     e_psi = e;
-                    heading_gain = (cfg.heading_kp, cfg.heading_ki);
+                    // The gains are per second of magnetometer data: a sample stands
+                    // for the interval since the previous one, so the loop is the same
+                    // whatever the magnetometer's rate against the IMU's.
+                    let scale = if dt > 0.0 { self.since_mag / dt } else { 1.0 };
+                    heading_gain = (cfg.heading_kp * scale, cfg.heading_ki * scale);
                     verdict = Some(Verdict::Accepted);
                 } else if self.streak.refuse([e, 0.0], r, chi2, cfg.mag_reacquire) {
                     // Re-acquire: turn about the earth's vertical onto the field.
@@ -200,6 +231,9 @@ impl Ahrs {
                     verdict = Some(Verdict::Refused(Reason::Innovation));
                 }
             }
+        }
+        if mag.is_some() {
+            self.since_mag = 0.0;
         }
         let sigma_heading = down_pred * e_psi;
 
@@ -262,7 +296,7 @@ mod tests {
         let mut a = Ahrs::new(&cfg, &env);
         let dt = 0.004;
         for _ in 0..(250 * 120) {
-            a.step(dt, &bias, &f, Some(&m), [0.0, 0.0]);
+            a.step(dt, &bias, &f, Some(&m), [0.0, 0.0], [0.0, 0.0]);
         }
         let (er, ep, ey) = a.euler();
         assert!((er - roll).abs() < 1e-3, "roll {er}");
@@ -281,11 +315,18 @@ mod tests {
         let m = Vector3::new(0.2, 0.0, 0.4);
         let mut a = Ahrs::new(&cfg, &env);
         for _ in 0..2500 {
-            a.step(0.004, &Vector3::zeros(), &f, Some(&m), [0.0, 0.0]);
+            a.step(
+                0.004,
+                &Vector3::zeros(),
+                &f,
+                Some(&m),
+                [0.0, 0.0],
+                [0.0, 0.0],
+            );
         }
         let settled = a.heading_sigma();
         for _ in 0..2500 {
-            a.step(0.004, &Vector3::zeros(), &f, None, [0.0, 0.0]);
+            a.step(0.004, &Vector3::zeros(), &f, None, [0.0, 0.0], [0.0, 0.0]);
         }
         assert!(
             a.heading_sigma() > 2.0 * settled,

@@ -63,6 +63,10 @@ pub struct AhrsConfig {
     pub gyro_bias_sigma: f64,
     /// Magnetometer noise per axis and sample, 1 sigma (gauss).
     pub mag_noise: f64,
+    /// Time constant (s) of the low-pass on the DVL velocity's rate of change that is
+    /// removed, with the centripetal part, from the specific force before it corrects
+    /// the tilt (so that a sustained acceleration is not taken for a tilt); 0 disables.
+    pub linear_accel_tau: f64,
     /// Allowed range of the magnetic field norm (gauss).
     pub mag_norm: [f64; 2],
     /// Heading gate (sigmas of the innovation).
@@ -103,8 +107,17 @@ pub struct HorizontalConfig {
     pub max_latency: f64,
     /// Position random walk (m^2/s): lever arm, heading error, unmodelled motion.
     pub position_noise: f64,
-    /// Velocity random walk (m^2/s^3): the vehicle's accelerations.
+    /// Velocity random walk (m^2/s^3): the accelerometer's error when
+    /// `accel_aided`, else the vehicle's accelerations.
     pub velocity_noise: f64,
+    /// The accelerometer's horizontal bias left uncompensated, 1 sigma (m/s^2). Once
+    /// the DVL is silent for `health.dvl_timeout` the velocity is the accelerometer's
+    /// alone and this bias integrates: the velocity's variance then grows at
+    /// `2 b^2 (t - t_dvl)` on top of `velocity_noise` (docs/navigation.md). 0: off.
+    pub accel_bias: f64,
+    /// Propagate the velocity with the levelled accelerometer (the default); false:
+    /// the constant-velocity model, kept for comparison.
+    pub accel_aided: bool,
     /// Initial position 1 sigma (m), before the first fix.
     pub initial_position_sigma: f64,
     /// Initial velocity 1 sigma (m/s), before the first DVL sample.
@@ -210,6 +223,7 @@ impl Default for AhrsConfig {
             gyro_bias_walk: 1e-5,
             gyro_bias_sigma: 0.01,
             mag_noise: 0.003,
+            linear_accel_tau: 0.5,
             mag_norm: [0.1, 2.0],
             mag_gate_sigmas: 5.0,
             mag_reacquire: 100,
@@ -238,7 +252,9 @@ impl Default for HorizontalConfig {
             period: 0.02,
             max_latency: 1.5,
             position_noise: 1e-4,
-            velocity_noise: 1e-3,
+            velocity_noise: 5e-4,
+            accel_bias: 0.05,
+            accel_aided: true,
             initial_position_sigma: 100.0,
             initial_velocity_sigma: 1.0,
             dvl_sigma: 0.01,
@@ -311,6 +327,7 @@ impl NavConfig {
         p.positive("ahrs.gyro_bias_walk", a.gyro_bias_walk);
         p.positive("ahrs.gyro_bias_sigma", a.gyro_bias_sigma);
         p.positive("ahrs.mag_noise", a.mag_noise);
+        p.range("ahrs.linear_accel_tau", a.linear_accel_tau, 0.0, 100.0);
         interval(&mut p, "ahrs.mag_norm", a.mag_norm, 1e-3, 100.0);
         p.range("ahrs.mag_gate_sigmas", a.mag_gate_sigmas, 1.0, 100.0);
         p.check(a.mag_reacquire >= 1, "ahrs.mag_reacquire", "must be >= 1");
@@ -328,6 +345,7 @@ impl NavConfig {
         p.range("horizontal.max_latency", h.max_latency, 0.0, 10.0);
         p.positive("horizontal.position_noise", h.position_noise);
         p.positive("horizontal.velocity_noise", h.velocity_noise);
+        p.range("horizontal.accel_bias", h.accel_bias, 0.0, 10.0);
         p.range(
             "horizontal.initial_position_sigma",
             h.initial_position_sigma,

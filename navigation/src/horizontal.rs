@@ -2,11 +2,12 @@
 //! of validity by replaying a fixed-capacity history of filter steps.
 //!
 //! IMU samples are accumulated into steps of about `period` seconds (the heading
-//! integrals `C`, `S`, see [`crate::kalman`]); a DVL sample closes the step
-//! at once and is fused at its end. Each closed step is kept in a
-//! ring: its inputs (length, `C`, `S`, the DVL velocity and the fix fused at its end)
-//! and the state and covariance after it. A fix valid at `t_v` inside step k is fused
-//! by splitting k at `t_v` (the heading integrals in proportion), putting the fix at
+//! integrals `C`, `S`, the heading change and the acceleration integrals, see
+//! [`crate::kalman`]); a DVL sample closes the step at once and is fused at its end.
+//! Each closed step is kept in a ring: its inputs ([`Inputs`], the DVL velocity and
+//! the fix fused at its end) and the state and covariance after it. A fix valid at
+//! `t_v` inside step k is fused by splitting k at `t_v` (the inputs in proportion,
+//! [`Inputs::split`]), putting the fix at
 //! the end of the first half and recomputing every step from there to the newest:
 //! the estimate now is exactly the one a filter would have given had the fix arrived
 //! on time. The ring is allocated once, at construction. Fixes must come in the
@@ -15,7 +16,7 @@
 use std::collections::VecDeque;
 
 use crate::gate::Streak;
-use crate::kalman::{self, Cov, Noise, State};
+use crate::kalman::{self, Cov, Inputs, Noise, State};
 use crate::quality::{Reason, Verdict};
 
 /// A measurement fused at the end of a step.
@@ -34,11 +35,8 @@ struct Meas {
 struct Step {
     /// End time (s).
     t_end: f64,
-    /// Length (s).
-    dt: f64,
-    /// `int cos(psi) dt`, `int sin(psi) dt` over the step (s).
-    c: f64,
-    s: f64,
+    /// What the IMU gave over the step.
+    inp: Inputs,
     /// DVL velocity fused at the end (heading frame).
     dvl: Option<Meas>,
     /// Fix fused at the end, after the DVL.
@@ -49,8 +47,8 @@ struct Step {
 }
 
 impl Step {
-    fn run(&mut self, x: &State, p: &Cov, q: Noise) {
-        let (mut x, mut p) = kalman::predict(x, p, self.dt, self.c, self.s, q);
+    fn run(&mut self, x: &State, p: &Cov, q: Noise, aided: bool) {
+        let (mut x, mut p) = kalman::predict(x, p, &self.inp, q, aided);
         for (m, at) in [(self.dvl, 2), (self.fix, 0)] {
             if let Some(m) = m {
                 if m.reset {
@@ -83,12 +81,16 @@ pub(crate) struct Horizontal {
     base_t: f64,
     base_x: State,
     base_p: Cov,
-    /// Heading integrals accumulated since the last step, up to `t_acc`.
+    /// Inputs accumulated since the last step, up to `t_acc`, the heading there and
+    /// the last acceleration (earth frame, m/s^2).
     t_acc: f64,
-    c_acc: f64,
-    s_acc: f64,
+    acc: Inputs,
+    psi_acc: f64,
+    a_last: [f64; 2],
     started: bool,
     noise: Noise,
+    /// Accelerometer-aided propagation (else constant velocity).
+    aided: bool,
     dvl_streak: Streak,
     fix_streak: Streak,
 }
@@ -99,6 +101,7 @@ impl Horizontal {
         period: f64,
         window: f64,
         noise: Noise,
+        aided: bool,
         sigma_pos: f64,
         sigma_vel: f64,
     ) -> Self {
@@ -118,10 +121,12 @@ impl Horizontal {
             base_x: State::zeros(),
             base_p: p,
             t_acc: 0.0,
-            c_acc: 0.0,
-            s_acc: 0.0,
+            acc: Inputs::default(),
+            psi_acc: 0.0,
+            a_last: [0.0; 2],
             started: false,
             noise,
+            aided,
             dvl_streak: Streak::default(),
             fix_streak: Streak::default(),
         }
@@ -131,11 +136,13 @@ impl Horizontal {
         self.started
     }
 
-    /// Starts the clock at `t` (s), the first aligned IMU sample.
-    pub(crate) fn start(&mut self, t: f64) {
+    /// Starts the clock at `t` (s), the first aligned IMU sample, heading `psi`.
+    pub(crate) fn start(&mut self, t: f64, psi: f64) {
         self.started = true;
         self.base_t = t;
         self.t_acc = t;
+        self.psi_acc = psi;
+        self.acc = Inputs::at_heading(psi);
     }
 
     /// Time, state and covariance after the newest step.
@@ -152,17 +159,20 @@ impl Horizontal {
         [x[2], x[3]]
     }
 
-    /// Accumulates the heading `psi` (rad, the interval's mid-point) up to `t`, and
-    /// closes a step once it is `period` long.
-    pub(crate) fn advance(&mut self, t: f64, psi: f64, period: f64) {
+    /// Accumulates the IMU interval up to `t`: heading `psi_mid` (rad, the
+    /// interval's mid-point) and `psi` at `t`, earth-frame horizontal acceleration
+    /// `a` (m/s^2) with the extra noise density `qa` (m^2/s^3); closes a step once
+    /// it is `period` long.
+    pub(crate) fn advance(&mut self, t: f64, psi: [f64; 2], a: [f64; 2], qa: f64, period: f64) {
         if t <= self.t_acc {
             return;
         }
-        let dt = t - self.t_acc;
-        let (s, c) = psi.sin_cos();
-        self.c_acc += c * dt;
-        self.s_acc += s * dt;
+        let [psi_mid, psi] = psi;
+        let dpsi = model::wrap_angle(psi - self.psi_acc);
+        self.acc.extend(t - self.t_acc, psi_mid, dpsi, a, qa);
         self.t_acc = t;
+        self.psi_acc = psi;
+        self.a_last = a;
         if self.t_acc - self.live().0 >= period {
             self.close();
         }
@@ -172,22 +182,20 @@ impl Horizontal {
     fn close(&mut self) {
         let (t0, x, p) = self.live();
         let (x, p) = (*x, *p);
-        let dt = self.t_acc - t0;
+        let mut inp = self.acc;
+        inp.dt = self.t_acc - t0;
         let mut step = Step {
             t_end: self.t_acc,
-            dt,
-            c: self.c_acc,
-            s: self.s_acc,
+            inp,
             dvl: None,
             fix: None,
             x,
             p,
         };
-        step.run(&x, &p, self.noise);
+        step.run(&x, &p, self.noise, self.aided);
         self.make_room();
         self.steps.push_back(step);
-        self.c_acc = 0.0;
-        self.s_acc = 0.0;
+        self.acc = Inputs::at_heading(self.psi_acc);
     }
 
     /// Drops the oldest step into the base when the ring is full.
@@ -201,34 +209,31 @@ impl Horizontal {
         }
     }
 
-    /// Extends the pending interval to `t` with the heading `psi` and closes it.
+    /// Extends the pending interval to `t` with the heading `psi` (and the last
+    /// acceleration) and closes it.
     fn flush_to(&mut self, t: f64, psi: f64) {
         if t > self.t_acc {
-            let (s, c) = psi.sin_cos();
-            self.c_acc += c * (t - self.t_acc);
-            self.s_acc += s * (t - self.t_acc);
+            let dpsi = model::wrap_angle(psi - self.psi_acc);
+            self.acc.extend(t - self.t_acc, psi, dpsi, self.a_last, 0.0);
             self.t_acc = t;
+            self.psi_acc = psi;
         }
         self.close();
     }
 
-    /// Position, velocity and covariance extrapolated to `t` with the heading `psi`.
+    /// Position, velocity and covariance extrapolated to `t` with the heading `psi`
+    /// (past the last IMU sample at constant velocity).
     pub(crate) fn at(&self, t: f64, psi: f64) -> (State, Cov) {
         let (t0, x, p) = self.live();
         if !self.started {
             return (*x, *p);
         }
-        let (s, c) = psi.sin_cos();
+        let mut inp = self.acc;
         let extra = (t - self.t_acc).max(0.0);
-        let dt = (self.t_acc - t0).max(0.0) + extra;
-        kalman::predict(
-            x,
-            p,
-            dt,
-            self.c_acc + c * extra,
-            self.s_acc + s * extra,
-            self.noise,
-        )
+        let dpsi = model::wrap_angle(psi - self.psi_acc);
+        inp.extend(extra, psi, dpsi, [0.0; 2], 0.0);
+        inp.dt = (self.t_acc - t0).max(0.0) + extra;
+        kalman::predict(x, p, &inp, self.noise, self.aided)
     }
 
     /// A DVL velocity `z` (heading frame, m/s) with variance `var`, valid now: the
@@ -290,8 +295,8 @@ impl Horizontal {
             (s.t_end, s.x, s.p)
         };
         let step = self.steps[k];
-        let frac = if step.dt > 0.0 {
-            ((t_v - t0) / step.dt).clamp(0.0, 1.0)
+        let frac = if step.inp.dt > 0.0 {
+            ((t_v - t0) / step.inp.dt).clamp(0.0, 1.0)
         } else {
             1.0
         };
@@ -300,10 +305,12 @@ impl Horizontal {
         // its end, else its first part.
         let (x, p) = if attach {
             let mut whole = Step { fix: None, ..step };
-            whole.run(&x0, &p0, self.noise);
+            whole.run(&x0, &p0, self.noise, self.aided);
             (whole.x, whole.p)
         } else {
-            kalman::predict(&x0, &p0, t_v - t0, step.c * frac, step.s * frac, self.noise)
+            let mut first = step.inp.split(frac).0;
+            first.dt = t_v - t0;
+            kalman::predict(&x0, &p0, &first, self.noise, self.aided)
         };
         let (nu, s) = kalman::innovation(&x, &p, 0, z, var);
         let nis = kalman::nis(&nu, &s);
@@ -326,22 +333,18 @@ impl Horizontal {
                 self.make_room();
                 k -= 1;
             }
+            let (mut a, mut b) = step.inp.split(frac);
+            a.dt = t_v - t0;
+            b.dt = step.t_end - t_v;
             let first = Step {
                 t_end: t_v,
-                dt: t_v - t0,
-                c: step.c * frac,
-                s: step.s * frac,
+                inp: a,
                 dvl: None,
                 fix: meas,
                 x: step.x,
                 p: step.p,
             };
-            let second = Step {
-                dt: step.t_end - t_v,
-                c: step.c * (1.0 - frac),
-                s: step.s * (1.0 - frac),
-                ..step
-            };
+            let second = Step { inp: b, ..step };
             self.steps[k] = first;
             self.steps.insert(k + 1, second);
         }
@@ -361,8 +364,9 @@ impl Horizontal {
         } else {
             (self.steps[k - 1].x, self.steps[k - 1].p)
         };
+        let aided = self.aided;
         for step in self.steps.range_mut(k..) {
-            step.run(&x, &p, self.noise);
+            step.run(&x, &p, self.noise, aided);
             x = step.x;
             p = step.p;
         }
@@ -385,63 +389,24 @@ impl Horizontal {
 mod tests {
     use super::*;
 
-    fn filter() -> Horizontal {
+    fn filter(aided: bool) -> Horizontal {
         let noise = Noise {
             position: 1e-4,
             velocity: 1e-3,
         };
-        let mut h = Horizontal::new(0.02, 1.5, noise, 100.0, 1.0);
-        h.start(0.0);
+        let mut h = Horizontal::new(0.02, 1.5, noise, aided, 100.0, 1.0);
+        h.start(0.0, 0.0);
         h
     }
 
-    /// Moving north at 0.5 m/s, DVL every 0.2 s; returns the filter at t = 3 s.
-    fn drive(h: &mut Horizontal, until: f64) {
-        let mut t = 0.0;
-        let mut i = 0;
-        while t < until - 1e-9 {
-            i += 1;
-            t = i as f64 * 0.004;
-            h.advance(t, 0.0, 0.02);
-            if i % 50 == 0 {
-                h.dvl([0.5, 0.0], 1e-4, 25.0, 10);
-            }
-        }
-    }
-
-    #[test]
-    fn replaying_without_a_new_fix_changes_nothing() {
-        let mut h = filter();
-        drive(&mut h, 3.0);
-        let before: Vec<_> = h.steps.iter().map(|s| (s.x, s.p)).collect();
-        h.replay_all();
-        let after: Vec<_> = h.steps.iter().map(|s| (s.x, s.p)).collect();
-        assert_eq!(before, after);
-    }
-
-    /// A fix at t_v fused later equals the same fix fused on time (same inputs).
-    #[test]
-    fn a_late_fix_gives_the_on_time_answer() {
-        let mut on_time = filter();
-        drive(&mut on_time, 2.013);
-        on_time.fix(2.013, [6.0, 3.0], 0.04, 0.0, 13.8, 5).unwrap();
-        let mut late = filter();
-        drive(&mut late, 2.013);
-        drive_more(&mut on_time, 2.013, 2.6);
-        drive_more(&mut late, 2.013, 2.6);
-        let o = late.fix(2.013, [6.0, 3.0], 0.04, 0.0, 13.8, 5).unwrap();
-        assert_eq!(o.verdict, Verdict::Accepted);
-        let (a, pa) = on_time.at(2.6, 0.0);
-        let (b, pb) = late.at(2.6, 0.0);
-        assert!((a - b).norm() < 1e-9, "{a} vs {b}");
-        assert!((pa - pb).norm() < 1e-9);
-        // And the fix did move the estimate (far from the dead-reckoned one).
-        let mut none = filter();
-        drive(&mut none, 2.6);
-        assert!((none.at(2.6, 0.0).0 - b).norm() > 4.0);
-    }
+    /// Moving north, from 0.5 m/s, accelerating at `ACCEL` (aided filters) or not,
+    /// turning at `RATE`; IMU every 4 ms, DVL every 0.2 s, from tick `from` to `until`.
+    const ACCEL: f64 = 0.2;
+    const RATE: f64 = 0.05;
 
     fn drive_more(h: &mut Horizontal, from: f64, until: f64) {
+        let a = if h.aided { ACCEL } else { 0.0 };
+        let r = if h.aided { RATE } else { 0.0 };
         let mut i = (from / 0.004).round() as i64;
         loop {
             i += 1;
@@ -449,16 +414,77 @@ mod tests {
             if t > until + 1e-9 {
                 break;
             }
-            h.advance(t, 0.0, 0.02);
+            let (psi, mid) = (r * t, r * (t - 0.002));
+            // Along the heading: a, plus the centripetal r u.
+            let u = 0.5 + a * t;
+            let (sm, cm) = mid.sin_cos();
+            let acc = [a * cm - r * u * sm, a * sm + r * u * cm];
+            h.advance(t, [mid, psi], acc, 0.0, 0.02);
             if i % 50 == 0 {
-                h.dvl([0.5, 0.0], 1e-4, 25.0, 10);
+                h.dvl([u, 0.0], 1e-4, 25.0, 10);
             }
         }
     }
 
+    fn drive(h: &mut Horizontal, until: f64) {
+        drive_more(h, 0.0, until);
+    }
+
+    #[test]
+    fn replaying_without_a_new_fix_changes_nothing() {
+        for aided in [false, true] {
+            let mut h = filter(aided);
+            drive(&mut h, 3.0);
+            let before: Vec<_> = h.steps.iter().map(|s| (s.x, s.p)).collect();
+            h.replay_all();
+            let after: Vec<_> = h.steps.iter().map(|s| (s.x, s.p)).collect();
+            assert_eq!(before, after);
+        }
+    }
+
+    /// A fix at t_v fused later equals the same fix fused on time (same inputs), for
+    /// both models (the aided one accelerating through a turn).
+    #[test]
+    fn a_late_fix_gives_the_on_time_answer() {
+        for aided in [false, true] {
+            let mut on_time = filter(aided);
+            drive(&mut on_time, 2.013);
+            on_time.fix(2.013, [6.0, 3.0], 0.04, 0.0, 13.8, 5).unwrap();
+            let mut late = filter(aided);
+            drive(&mut late, 2.013);
+            drive_more(&mut on_time, 2.013, 2.6);
+            drive_more(&mut late, 2.013, 2.6);
+            let psi = if aided { RATE * 2.013 } else { 0.0 };
+            let o = late.fix(2.013, [6.0, 3.0], 0.04, psi, 13.8, 5).unwrap();
+            assert_eq!(o.verdict, Verdict::Accepted);
+            let psi = if aided { RATE * 2.6 } else { 0.0 };
+            let (a, pa) = on_time.at(2.6, psi);
+            let (b, pb) = late.at(2.6, psi);
+            // The on-time filter closed a step at 2.013 with the heading of 2.012:
+            // 1e-3 s x 1e-4 rad of heading difference, far below 1e-7.
+            let tol = if aided { 1e-7 } else { 1e-9 };
+            assert!((a - b).norm() < tol, "{a} vs {b}");
+            assert!((pa - pb).norm() < 1e-9);
+            // And the fix did move the estimate (far from the dead-reckoned one).
+            let mut none = filter(aided);
+            drive(&mut none, 2.6);
+            assert!((none.at(2.6, psi).0 - b).norm() > 4.0);
+        }
+    }
+
+    /// The aided filter follows the acceleration with the DVL's innovations small.
+    #[test]
+    fn the_aided_filter_tracks_the_acceleration() {
+        let mut h = filter(true);
+        drive(&mut h, 5.0);
+        let v = h.velocity();
+        assert!((v[0] - (0.5 + ACCEL * 5.0)).abs() < 1e-3, "{v:?}");
+        assert!(v[1].abs() < 1e-3, "{v:?}");
+    }
+
     #[test]
     fn the_ring_never_grows_past_its_capacity() {
-        let mut h = filter();
+        let mut h = filter(false);
         let cap = h.capacity;
         let allocated = h.steps.capacity();
         drive(&mut h, 20.0);

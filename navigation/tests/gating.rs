@@ -186,3 +186,42 @@ fn a_genuine_jump_after_a_dropout_is_reacquired() {
     let tr = sim.truth_at(160.0);
     assert!((e.eta[0] - tr.n - 4.0).hypot(e.eta[1] - tr.e + 3.0) < 0.2);
 }
+
+/// The first fix initializes the position without a gate; if it was a 5 m outlier,
+/// the next fix (refused by the gate) re-acquires at once instead of after
+/// `fix_reacquire` refusals: the position is confirmed only by a fix that passes.
+#[test]
+fn an_outlier_as_first_fix_is_replaced_by_the_next() {
+    let mut sim = Sim::new(Setup::default());
+    let mut nav = Navigator::new(&NavConfig::default()).unwrap();
+    let mut fixes = 0;
+    let mut verdicts = Vec::new();
+    while sim.next_time() <= 8.0 {
+        let mut tick = sim.next();
+        if let Some((f, _)) = &mut tick.fix {
+            fixes += 1;
+            if fixes == 1 {
+                f.north += 3.0;
+                f.east -= 4.0;
+            }
+        }
+        let now = tick.imu.t;
+        nav.handle_imu(&tick.imu, now);
+        if let Some(d) = &tick.dvl {
+            nav.handle_dvl(d, now);
+        }
+        if let Some((f, _)) = &tick.fix {
+            verdicts.push(nav.handle_fix(f, now));
+        }
+    }
+    assert_eq!(verdicts[0], Verdict::Accepted);
+    assert_eq!(verdicts[1], Verdict::Reacquired);
+    assert!(
+        verdicts[2..].iter().all(|v| *v == Verdict::Accepted),
+        "{verdicts:?}"
+    );
+    let est = nav.estimate(8.0);
+    let truth = sim.truth_at(sim.next_time() - sim.setup.dt);
+    let err = (est.eta[0] - truth.n).hypot(est.eta[1] - truth.e);
+    assert!(err < 0.3, "{err} m");
+}

@@ -7,12 +7,14 @@
 //! * [`paper`]: Section 5, tables, JSON, CSV and figures (binary `paper`);
 //! * [`campaign`]: Monte Carlo runs with thruster faults (binary `faults`);
 //! * [`missions`]: random missions through the daemon's core (binary `missions`);
+//! * [`montecarlo`]: every scheme on randomized cases, sharded (binary `campaign`);
 //! * [`pool`]: the runs spread over threads;
 //! * [`sensing`]: the campaign under realistic sensing (binary `sensing`);
 //! * [`progress`]: the progress bars of the long phases (stderr, a terminal only).
 
 pub mod campaign;
 pub mod missions;
+pub mod montecarlo;
 pub mod paper;
 pub mod pool;
 pub mod progress;

@@ -11,8 +11,8 @@ fn inputs() -> Inputs {
     ))
     .expect("the shipped scenario");
     let text = std::fs::read_to_string("../config/fdi.toml").expect("fdi.toml");
-    let mut nav = navigation::NavConfig::default();
-    nav.horizontal.velocity_noise = 0.03;
+    // The accelerometer-aided navigator at its default velocity random walk.
+    let nav = navigation::NavConfig::default();
     Inputs {
         paper: research::paper::Inputs::embedded().expect("embedded configuration"),
         suite: station.sensors.clone().expect("a [sensors] table"),
@@ -20,6 +20,7 @@ fn inputs() -> Inputs {
         fdi: toml::from_str(&text).expect("fdi.toml"),
         nav,
         nav_paper: nav,
+        correct_observer: true,
     }
 }
 
@@ -64,8 +65,9 @@ fn a_five_metre_fix_spike_does_not_move_the_estimate() {
     assert_eq!(spiked.chain.fixes_refused, clean.chain.fixes_refused + 1);
     // Refused: the fused estimate is not pulled (a 5 m pull would add metres to its
     // error). Not bit for bit: the refused fix still closes the navigator's pending
-    // filter step early, which changes the rounding of what follows.
+    // filter step early, which changes the rounding of what follows, and the closed
+    // loop carries that on (2 mm here with the accelerometer-aided navigator).
     let d = (spiked.feed_horizontal_rms - clean.feed_horizontal_rms).abs();
-    assert!(d < 1e-3, "{d}");
+    assert!(d < 5e-3, "{d}");
     assert!((spiked.horizontal_max - clean.horizontal_max).abs() < 0.01);
 }

@@ -171,6 +171,32 @@ pub struct FailsafeSection {
     pub gcs_timeout: f64,
     /// What the GCS failsafe does.
     pub gcs_action: GcsAction,
+    /// FS_EKF_ACTION: what losing the position estimate does (flying on the fused
+    /// estimate, armed, in a mode that needs a position).
+    #[serde(default = "default_ekf_action")]
+    pub ekf_action: NavAction,
+    /// FS_EKF_THRESH: the horizontal position 1-sigma (m, the larger axis) above which
+    /// the position estimate is lost (the navigator's own bound also applies).
+    #[serde(default = "default_ekf_threshold")]
+    pub ekf_threshold: f64,
+    /// FS_DEPTH_ACTION: what losing the depth does (flying on the fused estimate,
+    /// armed, in a mode that holds depth).
+    #[serde(default = "default_depth_action")]
+    pub depth_action: DepthAction,
+}
+
+pub use super::sensing::actions::{DepthAction, NavAction};
+
+fn default_ekf_action() -> NavAction {
+    NavAction::Hold
+}
+
+fn default_ekf_threshold() -> f64 {
+    1.0
+}
+
+fn default_depth_action() -> DepthAction {
+    DepthAction::Surface
 }
 
 /// `[arming]`: pre-arm check of the estimate.
@@ -359,13 +385,17 @@ pub struct SensingSection {
     pub water_density: f64,
     /// Atmospheric pressure at the surface p_atm (Pa).
     pub atmospheric_pressure: f64,
-    /// The horizontal filter's velocity random walk (m^2/s^3): what the vehicle's own
-    /// accelerations change its velocity by between two DVL samples. The crate's
-    /// default (1e-3, 0.03 m/s per sqrt(s)) is a cruising vehicle's; one holding
-    /// station under thrust accelerates by up to about 0.7 m/s^2 (0.14 m/s in a 0.2 s
-    /// DVL period, `sqrt(q T)`), and with the default its DVL samples fail their gate,
-    /// the position is dead-reckoned on a stale velocity and the loop diverges.
+    /// The horizontal filter's velocity random walk (m^2/s^3). The filter is driven by
+    /// the accelerometer, so this is what the accelerometer's noise and bias put into
+    /// the velocity between two DVL samples: the navigation crate's rule and default,
+    /// `sigma_a^2 / f_imu + b_a^2 T_dvl` = 5e-4 for the realistic suite
+    /// (docs/navigation.md).
     pub velocity_noise: f64,
+    /// A fused fix's correction of the estimate goes to the observer as a correction
+    /// of its state (`control::ControlLoop::correct`), not as motion. `false` is the
+    /// ablation: the step of the fused estimate reaches the observer as a measurement,
+    /// and its disturbance estimate (so the thrust and the fault detector) sees it.
+    pub correct_observer: bool,
 }
 
 impl Default for SensingSection {
@@ -377,7 +407,8 @@ impl Default for SensingSection {
             source: Source::Auto,
             water_density: e.water_density,
             atmospheric_pressure: e.atmospheric_pressure,
-            velocity_noise: 0.1,
+            velocity_noise: navigation::HorizontalConfig::default().velocity_noise,
+            correct_observer: true,
         }
     }
 }

@@ -19,6 +19,16 @@ pub enum Denial {
     /// Arming before the estimate converged.
     #[error("estimate not converged")]
     NotConverged,
+    /// Arming while the navigator on the sensor suite is not fit to fly: what it lacks.
+    #[error("navigation not ready: {0}")]
+    NavigationNotReady(&'static str),
+    /// A mode that needs a position while the navigator's position is lost (ArduSub:
+    /// "requires position").
+    #[error("{} requires a position: the navigator's position is lost", .0.name())]
+    PositionLost(FlightMode),
+    /// A mode that holds depth while the depth is lost.
+    #[error("{} requires the depth: the depth is lost", .0.name())]
+    DepthLost(FlightMode),
     /// An ArduSub custom mode number that is not a mode.
     #[error("unknown mode {0}{hint}", hint = px4_hint(*.0))]
     UnknownMode(u32),

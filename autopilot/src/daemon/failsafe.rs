@@ -12,6 +12,10 @@
 //!   heartbeat came for `FS_GCS_TIMEOUT` (wall time) since the later of the last
 //!   heartbeat and the arming; the next heartbeat clears it.
 //!
+//! * Flying on the sensor suite's fused estimate, the position and depth failsafes
+//!   (FS_EKF_ACTION, FS_DEPTH_ACTION) hold no latch here: `sensing::watch` follows the
+//!   navigator's episodes and `step.rs` acts on them at every tick while armed.
+//!
 //! HEARTBEAT's system_status follows (`Failsafes::state`): EMERGENCY (plant lost or
 //! latched), CRITICAL (GCS failsafe or a thruster fault), ACTIVE (armed), STANDBY.
 

@@ -357,6 +357,9 @@ impl Autopilot {
         if !self.nav.has_measurement() || self.failsafes.plant_lost() {
             return Err(Denial::PlantLinkDown);
         }
+        if let Some(why) = self.sensing.prearm_failure() {
+            return Err(Denial::NavigationNotReady(why));
+        }
         if !self.estimate_converged() {
             return Err(Denial::NotConverged);
         }
@@ -375,6 +378,13 @@ impl Autopilot {
         }
         if mode != FlightMode::Manual && self.nav.last_output().is_none() {
             return Err(Denial::NeedsEstimate(mode));
+        }
+        let axes = self.sensing.axes();
+        if mode.needs_position() && !axes.position {
+            return Err(Denial::PositionLost(mode));
+        }
+        if mode.holds_depth() && mode != FlightMode::Surface && !axes.depth {
+            return Err(Denial::DepthLost(mode));
         }
         if mode != self.mode() {
             let t = self.vehicle_time();

@@ -116,6 +116,23 @@ impl FlightMode {
         }
     }
 
+    /// Whether the mode needs a horizontal position (ArduSub's `requires_GPS`: AUTO,
+    /// GUIDED, POSHOLD; and RTL, which flies to home): the position failsafe acts in
+    /// these (FS_EKF_ACTION).
+    pub fn needs_position(self) -> bool {
+        matches!(
+            self,
+            FlightMode::Auto | FlightMode::Guided | FlightMode::PosHold | FlightMode::Rtl
+        )
+    }
+
+    /// Whether the mode holds depth (ArduSub's depth-sensor failsafe acts in ALT_HOLD,
+    /// SURFACE and the modes that need a position): the depth failsafe acts in these
+    /// (FS_DEPTH_ACTION).
+    pub fn holds_depth(self) -> bool {
+        self.controlled()[2]
+    }
+
     /// Whether the mode depends on a ground station (sticks or setpoints), so that
     /// losing the GCS heartbeat triggers the failsafe (AUTO, RTL, SURFACE and POSHOLD
     /// fly on their own).
@@ -141,6 +158,21 @@ mod tests {
         assert_eq!(FlightMode::from_custom_mode(6), Some(FlightMode::Rtl));
         let numbers = FlightMode::ALL.map(FlightMode::custom_mode);
         assert!(numbers.windows(2).all(|w| w[0] < w[1]), "by number");
+    }
+
+    #[test]
+    fn position_and_depth_needs_follow_ardusub() {
+        let position: Vec<_> = FlightMode::ALL
+            .into_iter()
+            .filter(|m| m.needs_position())
+            .collect();
+        use FlightMode::*;
+        assert_eq!(position, [Auto, Guided, Rtl, PosHold]);
+        let depth: Vec<_> = FlightMode::ALL
+            .into_iter()
+            .filter(|m| m.holds_depth())
+            .collect();
+        assert_eq!(depth, [AltHold, Auto, Guided, Rtl, Surface, PosHold]);
     }
 
     #[test]

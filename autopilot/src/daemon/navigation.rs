@@ -410,6 +410,17 @@ impl Navigation {
         self.last_act = None;
     }
 
+    /// The navigator corrected its estimate's past (a delayed fix): the observer takes
+    /// the correction as one of its state ([`control::ControlLoop::correct`]), and the
+    /// last output follows.
+    pub(super) fn correct(&mut self, d_pos: &Vector4, d_vel: &Vector4) {
+        self.control.correct(d_pos, d_vel);
+        if let Some(out) = &mut self.last_out {
+            out.estimate.pos += d_pos;
+            out.estimate.vel += d_vel;
+        }
+    }
+
     /// The sensor's frame moved for good by `d` (m, rad) at `t` (s): the estimate and
     /// the last output follow.
     pub(super) fn shift(&mut self, t: f64, d: &Vector4) {

@@ -24,21 +24,32 @@
 //!   attitude, depth and position healthy, and every sensor heard from being fused),
 //!   then each tick is flown on `estimate(tick)` exactly as an ODOMETRY measurement is:
 //!   the same gate, observer and law. Once flown, a tick is flown whatever the health
-//!   later says (reported, and required for arming; no failsafe acts on it yet).
+//!   later says; [`watch`] follows it as episodes (dead reckoning, DVL, position,
+//!   depth), says each, and tells which axes may still be closed ([`Sensing::axes`]);
+//!   the `Autopilot` acts on them (`step.rs`: FS_EKF_ACTION, FS_DEPTH_ACTION).
 //! * `input`: the readings as decoded; `status`: what is reported (ESTIMATOR_STATUS,
 //!   SYS_STATUS's bits, the counters of `--stats`).
 
+pub mod actions;
+mod correction;
+mod fitness;
 pub mod input;
+mod note;
 pub mod status;
+pub mod watch;
 
 use std::time::Duration;
 
 use mission::Origin;
-use navigation::{Event, Fix, Kind, KindCounters, MAX_TIME, NavConfig, Navigator, Reason, Verdict};
+use navigation::{Fix, Kind, KindCounters, MAX_TIME, NavConfig, Navigator, Reason, Verdict};
 
 use super::config::{SensingSection, Source};
 use super::io::Measurement;
+pub use correction::Correction;
 use input::{DvlInput, FixInput, Part, SensorTick, WireRefusal};
+pub use note::Note;
+use note::kind_name;
+use watch::Watch;
 
 /// How long a first tick waits for an ODOMETRY before the plant is taken to send none
 /// (wall time). plant-sim writes a tick's messages back to back: microseconds apart.
@@ -47,9 +58,6 @@ pub const DECIDE_AFTER: Duration = Duration::from_millis(100);
 /// A refusal keeps its sensor's SYS_STATUS health bit clear this long (s, vehicle
 /// time), as the measurement gate does for the ideal pose.
 pub const UNHEALTHY_FOR: f64 = 1.0;
-
-/// A magnetometer not fused for this long is not healthy (s).
-const MAG_TIMEOUT: f64 = 1.0;
 
 /// Which pose the loop flies on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -75,34 +83,6 @@ pub enum Tick {
     Ignore,
 }
 
-/// Something worth a STATUSTEXT.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Note {
-    /// `auto` found no ideal pose: the fused estimate is flown.
-    Fused,
-    /// The navigator is healthy: the loop flies on it from now on.
-    Ready,
-    /// The navigator's own events.
-    Navigator(Event),
-}
-
-impl Note {
-    /// Its text (formatted only when one happens).
-    pub fn text(&self) -> String {
-        match self {
-            Note::Fused => "Sensors: no ideal pose, flying on the fused estimate".into(),
-            Note::Ready => "Navigation ready: attitude, depth and position".into(),
-            Note::Navigator(Event::Aligned) => "Navigation: attitude aligned".into(),
-            Note::Navigator(Event::PressureStuck) => "Navigation: pressure sensor stuck".into(),
-            Note::Navigator(Event::Reacquired { kind, jump }) => format!(
-                "Navigation: {} re-acquired, jump {:.2}",
-                kind_name(*kind),
-                jump[0].hypot(jump[1]).min(9999.0)
-            ),
-        }
-    }
-}
-
 /// A first tick waiting for the decision.
 #[derive(Debug, Clone, Copy)]
 struct Pending {
@@ -116,6 +96,8 @@ pub struct Sensing {
     config: NavConfig,
     navigator: Navigator,
     source: Source,
+    /// `[sensing] correct_observer`.
+    correct_observer: bool,
     flying: Flying,
     pending: Option<Pending>,
     /// The navigator was healthy once since start (or the last restart).
@@ -140,22 +122,15 @@ pub struct Sensing {
     ticks_flown: u64,
     ticks_held: u64,
     odometry_not_flown: u64,
-    notes: [Option<Note>; 4],
+    notes: [Option<Note>; 8],
+    watch: Watch,
+    /// FS_EKF_THRESH (m).
+    threshold: f64,
 }
 
 const TICK: usize = 0;
 const DVL: usize = 1;
 const FIX: usize = 2;
-
-fn kind_name(k: Kind) -> &'static str {
-    match k {
-        Kind::Imu => "imu",
-        Kind::Mag => "mag",
-        Kind::Pressure => "pressure",
-        Kind::Dvl => "dvl",
-        Kind::Fix => "fix",
-    }
-}
 
 fn initial(source: Source) -> Flying {
     match source {
@@ -174,6 +149,7 @@ impl Sensing {
             navigator: Navigator::new(&config).expect("checked with the configuration"),
             config,
             source: cfg.source,
+            correct_observer: cfg.correct_observer,
             flying: initial(cfg.source),
             pending: None,
             ready: false,
@@ -191,7 +167,9 @@ impl Sensing {
             ticks_flown: 0,
             ticks_held: 0,
             odometry_not_flown: 0,
-            notes: [None; 4],
+            notes: [None; 8],
+            watch: Watch::default(),
+            threshold: 1.0,
         }
     }
 
@@ -270,6 +248,7 @@ impl Sensing {
             self.ready = true;
             self.note(Note::Ready);
         }
+        self.watch_tick(&e);
         self.ticks_flown += 1;
         Tick::Fly(Measurement {
             time_usec,
@@ -317,21 +296,29 @@ impl Sensing {
     }
 
     /// A GPS_INPUT, placed about `origin` (flat earth, `mission::Origin::to_local`).
-    pub fn fix(&mut self, f: &FixInput, origin: Option<Origin>) {
+    /// A fix fused (or re-acquired) corrects the estimate's past back to its time of
+    /// validity; the change of the estimate now is returned, for the observer to take
+    /// as a correction of its own state ([`control::ControlLoop::correct`]).
+    pub fn fix(&mut self, f: &FixInput, origin: Option<Origin>) -> Option<Correction> {
         self.seen[Kind::Fix as usize] = true;
         let g = match f.fix {
             Ok(Some(g)) => g,
             Ok(None) => {
                 self.no_fix += 1;
-                return;
+                return None;
             }
-            Err(r) => return self.wire_refuse(Kind::Fix, r),
+            Err(r) => {
+                self.wire_refuse(Kind::Fix, r);
+                return None;
+            }
         };
         if let Err(r) = self.check_stamp(FIX, f.time_usec) {
-            return self.wire_refuse(Kind::Fix, r);
+            self.wire_refuse(Kind::Fix, r);
+            return None;
         }
         let Some(origin) = origin else {
-            return self.wire_refuse(Kind::Fix, WireRefusal::NoOrigin);
+            self.wire_refuse(Kind::Fix, WireRefusal::NoOrigin);
+            return None;
         };
         let (north, east) = origin.to_local(g.lat, g.lon);
         let t_valid = f.time_usec as f64 * 1e-6;
@@ -342,10 +329,33 @@ impl Sensing {
             sigma: g.sigma,
         };
         let now = self.now_for(t_valid);
+        let before = self.navigator.estimate(now);
+        let gap = self.watch.dead_reckoning().then(|| {
+            let q = self.navigator.quality(now);
+            q.since_fix.map_or(0.0, |a| a - (now - t_valid))
+        });
         let v = self.navigator.handle_fix(&fix, now);
         self.fed = true;
         self.fix_glitch = v == Verdict::Refused(Reason::Innovation);
         self.verdict(Kind::Fix, v);
+        if !matches!(v, Verdict::Accepted | Verdict::Reacquired) {
+            return None;
+        }
+        let after = self.navigator.estimate(now);
+        let c = Correction::between(&before, &after);
+        if let Some(gap) = gap {
+            let drift = c.d_pos[0].hypot(c.d_pos[1]);
+            if let Some(c) = self.watch.fix_back(gap, drift) {
+                self.note(Note::Watch(c));
+            }
+        }
+        Some(c)
+    }
+
+    /// Whether a fused fix's correction goes to the observer (`[sensing]
+    /// correct_observer`).
+    pub fn corrects_observer(&self) -> bool {
+        self.correct_observer
     }
 
     /// The plant link came back: a new navigator (the plant's clock may have
@@ -363,6 +373,7 @@ impl Sensing {
         self.pending = None;
         self.ready = false;
         self.last_usec = [None; 3];
+        self.watch.restart();
     }
 
     /// The next note for a STATUSTEXT (the sub-state's, then the navigator's events).
@@ -371,24 +382,6 @@ impl Sensing {
             return Some(n);
         }
         self.navigator.poll_event().map(Note::Navigator)
-    }
-
-    /// Whether arming may proceed as far as the sensors go: not flying on the fused
-    /// estimate, or the navigator healthy (attitude, depth, position) now.
-    pub fn prearm_ok(&self) -> bool {
-        self.flying != Flying::Fused || self.healthy(&self.navigator.health(self.t))
-    }
-
-    /// Fit to fly on: attitude, depth and position healthy, and every sensor heard
-    /// from being fused: a field within [`MAG_TIMEOUT`] if there is a magnetometer, a
-    /// DVL velocity within the DVL timeout if there is a DVL. The filter's own flags
-    /// alone pass too early: aligned while the vehicle accelerates (a current taking
-    /// it at start), the heading is off and the magnetometer refused until its
-    /// re-acquisition, seconds later (`navigation` aligns on one sample).
-    fn healthy(&self, h: &navigation::Health) -> bool {
-        let mag = !self.seen[Kind::Mag as usize] || self.t - self.mag_fused_at <= MAG_TIMEOUT;
-        let dvl = !self.seen[Kind::Dvl as usize] || h.velocity_ok;
-        h.attitude_ok && h.depth_ok && h.position_ok && mag && dvl
     }
 
     fn note(&mut self, n: Note) {

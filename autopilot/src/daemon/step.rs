@@ -19,11 +19,17 @@ use model::{Vector4, body_to_earth};
 use control::control_loop::Manual;
 use control::gate::Verdict;
 
+use super::config::{DepthAction, NavAction};
 use super::core::Autopilot;
 use super::io::{Actuation, DvlInput, FixInput, Measurement, SensorTick, Severity};
 use super::modes::FlightMode;
 use super::pilot::PilotLimits;
+use super::sensing::watch::Change;
 use super::sensing::{Note, Tick};
+
+/// The share of the achievable upward wrench SURFACE thrusts with while the depth is
+/// lost (open loop: no depth to close the vertical axis on).
+pub const SURFACE_THRUST: f64 = 0.5;
 
 /// Which clock makes a measurement a control step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -94,26 +100,30 @@ impl Autopilot {
             self.restart_estimate();
             self.say(Severity::Notice, "Plant link recovered (disarmed)");
         }
-        let act = match self.sensing.tick(s, now) {
+        self.sensing
+            .set_position_threshold(self.settings.failsafe.ekf_threshold);
+        let tick = self.sensing.tick(s, now);
+        self.sensing_notes();
+        self.navigation_failsafes();
+        match tick {
             Tick::Fly(m) => self.fly(&m, now, clock),
             Tick::Hold => {
                 self.nav.held(now);
                 self.nav.hold_answer(s.time_usec)
             }
             Tick::Wait | Tick::Ignore => None,
-        };
-        self.sensing_notes();
-        act
+        }
     }
 
     /// The answer to the tick stamped `time_usec` once the source is decided.
     pub(super) fn answer_tick(&mut self, time_usec: u64, now: Duration) -> Option<Actuation> {
-        let act = match self.sensing.flight(time_usec) {
+        let tick = self.sensing.flight(time_usec);
+        self.sensing_notes();
+        self.navigation_failsafes();
+        match tick {
             Tick::Fly(m) => self.fly(&m, now, Clock::Measurement),
             _ => self.nav.hold_answer(time_usec),
-        };
-        self.sensing_notes();
-        act
+        }
     }
 
     /// A VISION_SPEED_ESTIMATE (the DVL) at wall time `now`.
@@ -127,7 +137,12 @@ impl Autopilot {
     pub fn handle_fix(&mut self, f: &FixInput, now: Duration) {
         self.now = now;
         let origin = self.missions.origin();
-        self.sensing.fix(f, origin);
+        let correction = self.sensing.fix(f, origin);
+        if let Some(c) =
+            correction.filter(|_| self.flies_sensor_ticks() && self.sensing.corrects_observer())
+        {
+            self.nav.correct(&c.d_pos, &c.d_vel);
+        }
         self.sensing_notes();
     }
 
@@ -139,9 +154,77 @@ impl Autopilot {
                     Severity::Info
                 }
                 Note::Navigator(_) => Severity::Warning,
+                Note::Watch(Change::DepthLost(_)) => Severity::Critical,
+                Note::Watch(
+                    Change::NoFix { .. } | Change::DvlLost | Change::PositionLost { .. },
+                ) => Severity::Warning,
+                Note::Watch(_) => Severity::Notice,
             };
             self.say(severity, n.text());
         }
+    }
+
+    /// The failsafes of the fused estimate, armed (`sensing::watch`; ArduSub's
+    /// `failsafe_ekf_check` and `failsafe_sensors_check`): while the position is lost in
+    /// a mode that needs one, FS_EKF_ACTION (ALT_HOLD, SURFACE or disarm); while the
+    /// depth is lost in a mode that holds depth, FS_DEPTH_ACTION (SURFACE or disarm).
+    /// Checked at every tick, so a mode entered while it lasts is left at once, said
+    /// each time. Warn only (and disabled) keep the mode; the axes lost are not closed
+    /// either way ([`Autopilot::control_step`]).
+    fn navigation_failsafes(&mut self) {
+        if !self.failsafes.armed() {
+            return;
+        }
+        let axes = self.sensing.axes();
+        let mode = self.mode();
+        let t = self.vehicle_time();
+        if !axes.position && mode.needs_position() {
+            let (to, what) = match self.settings.failsafe.ekf_action {
+                NavAction::Hold => (
+                    Some(FlightMode::AltHold),
+                    "ALT_HOLD (depth and heading held)",
+                ),
+                NavAction::Surface => (Some(FlightMode::Surface), "SURFACE"),
+                NavAction::Disarm => (None, "disarmed"),
+                NavAction::Warn | NavAction::Disabled => return self.depth_failsafe(t),
+            };
+            match to {
+                Some(m) => self.enter_mode(m, t),
+                None => {
+                    self.failsafes.disarm();
+                }
+            }
+            self.say(
+                Severity::Critical,
+                format!(
+                    "Navigation failsafe: {} needs a position: {what}",
+                    mode.name()
+                ),
+            );
+        }
+        self.depth_failsafe(t);
+    }
+
+    fn depth_failsafe(&mut self, t: f64) {
+        let mode = self.mode();
+        if self.sensing.axes().depth || !mode.holds_depth() || !self.failsafes.armed() {
+            return;
+        }
+        let what = match self.settings.failsafe.depth_action {
+            DepthAction::Surface if mode != FlightMode::Surface => {
+                self.enter_mode(FlightMode::Surface, t);
+                "SURFACE (thrust up, no depth control)"
+            }
+            DepthAction::Disarm => {
+                self.failsafes.disarm();
+                "disarmed"
+            }
+            _ => return,
+        };
+        self.say(
+            Severity::Critical,
+            format!("Depth failsafe: {} needs the depth: {what}", mode.name()),
+        );
     }
 
     /// A measurement (ODOMETRY, or the fused estimate at a tick) through the gate and
@@ -243,7 +326,12 @@ impl Autopilot {
             _ => {}
         }
         self.pilot_step(t, y[3], now);
-        let controlled = self.mode().controlled();
+        // Flying on the fused estimate, an axis whose estimate is lost is not closed.
+        let axes = self.sensing.axes();
+        let mut controlled = self.mode().controlled();
+        controlled[0] &= axes.position;
+        controlled[1] &= axes.position;
+        controlled[2] &= axes.depth;
         let est = *self.nav.estimate();
         let mut r = self.guidance.step(t, &est.pos);
         for i in 0..4 {
@@ -258,7 +346,11 @@ impl Autopilot {
             force: if controlled.iter().all(|c| *c) {
                 Vector4::zeros()
             } else {
-                body_to_earth(y[3], &self.manual_wrench(now))
+                let mut w = self.manual_wrench(now);
+                if !axes.depth && self.mode() == FlightMode::Surface {
+                    w[2] = SURFACE_THRUST * self.nav.axis_limits()[2].0.min(0.0);
+                }
+                body_to_earth(y[3], &w)
             },
         };
         match self.nav.step(t, y, &r, dt, &manual) {

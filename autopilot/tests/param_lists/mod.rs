@@ -31,7 +31,7 @@ pub const FDI_FIXED: [&str; 22] = [
 /// The parameters of the shipped configuration in index order: ground stations cache
 /// by index, so this order is kept.
 #[rustfmt::skip]
-pub const ORDER: [&str; 113] = [
+pub const ORDER: [&str; 116] = [
     "CTRL_SCHEME", "CTRL_RATE_HZ",
     "FAESO_EY_MIN", "FAESO_EY_MAX", "FAESO_W_MIN", "FAESO_W_MAX", "FAESO_ZETA",
     "FADSC_K1_X", "FADSC_K1_Y", "FADSC_K1_Z", "FADSC_K1_PSI",
@@ -57,4 +57,5 @@ pub const ORDER: [&str; 113] = [
     "BATT_CRT_MAH", "BATT_FS_LOW_ACT", "BATT_FS_CRT_ACT", "BATT_VOLT_WIN", "BATT_LOST_TIME",
     "SYSID_MYGCS", "SYSID_ENFORCE",
     "PILOT_SPEED_UP", "PILOT_SPEED_DN", "PILOT_SPEED", "PILOT_ACCEL_Z", "ACRO_YAW_P", "THR_DZ",
+    "FS_EKF_ACTION", "FS_EKF_THRESH", "FS_DEPTH_ACTION",
 ];

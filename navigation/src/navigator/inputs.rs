@@ -5,7 +5,7 @@
 
 use nalgebra::Vector3;
 
-use super::Navigator;
+use super::{ACCEL_ESTIMATE_AGE, MAX_LINEAR_ACCEL, Navigator};
 use crate::config::FixTiming;
 use crate::gate::finite;
 use crate::quality::{Event, Kind, Reason, Verdict};
@@ -47,7 +47,12 @@ impl Navigator {
         let gyro = Vector3::from(s.gyro);
         let accel = Vector3::from(s.accel);
         let vel = self.horizontal.velocity();
-        let (mag_verdict, aligned_now) = self.ahrs.step(dt, &gyro, &accel, mag.as_ref(), vel);
+        // The DVL-derived linear acceleration, while the DVL is recent.
+        let lin = match self.dvl_prev {
+            Some((t, _)) if s.t - t <= ACCEL_ESTIMATE_AGE => self.accel_est,
+            _ => [0.0; 2],
+        };
+        let (mag_verdict, aligned_now) = self.ahrs.step(dt, &gyro, &accel, mag.as_ref(), vel, lin);
         if let Some(v) = mag_verdict {
             self.record(Kind::Mag, v);
             if v == Verdict::Reacquired {
@@ -61,20 +66,35 @@ impl Navigator {
         let (_, _, psi) = self.ahrs.euler();
         if aligned_now {
             self.push_event(Event::Aligned);
-            self.horizontal.start(s.t);
+            self.horizontal.start(s.t, psi);
             self.psi_prev = psi;
         }
-        let a_down = if self.ahrs.aligned() {
-            (self.ahrs.rotation() * accel).z + self.cfg.environment.gravity
+        let (a_down, a_ne) = if self.ahrs.aligned() {
+            let f = self.ahrs.rotation() * accel;
+            (f.z + self.cfg.environment.gravity, [f.x, f.y])
         } else {
-            0.0
+            (0.0, [0.0; 2])
         };
         self.depth
             .predict(s.t, a_down, l.imu_max_gap, &self.cfg.depth);
         if self.horizontal.started() {
             let mid = self.psi_prev + model::wrap_angle(psi - self.psi_prev) / 2.0;
+            // The tilt's uncertainty as acceleration noise: g e, correlated over the
+            // tilt loop's time constant (white-equivalent density 2 g^2 var tau).
+            let g = self.cfg.environment.gravity;
+            let tau = 1.0 / self.cfg.ahrs.tilt_kp.max(1.0);
+            let mut qa = 2.0 * g * g * self.ahrs.tilt_var() * tau;
+            // The DVL silent: the accelerometer's bias integrates into the velocity,
+            // b (t - t_dvl), whose variance grows at 2 b^2 (t - t_dvl).
+            if let Some(t_dvl) = self.t_dvl {
+                let since = s.t - t_dvl;
+                if since > self.cfg.health.dvl_timeout {
+                    let b = self.cfg.horizontal.accel_bias;
+                    qa += 2.0 * b * b * since;
+                }
+            }
             self.horizontal
-                .advance(s.t, mid, self.cfg.horizontal.period);
+                .advance(s.t, [mid, psi], a_ne, qa, self.cfg.horizontal.period);
             self.psi_prev = psi;
         }
         self.t_imu = Some(s.t);
@@ -142,6 +162,10 @@ impl Navigator {
         let (_, _, psi) = self.ahrs.euler();
         let (sn, cs) = psi.sin_cos();
         let z = [cs * ve.x + sn * ve.y, -sn * ve.x + cs * ve.y];
+        // Every locked sample, accepted or not: the gate judges the filter's state,
+        // not the DVL, and a filter whose attitude took an acceleration for a tilt is
+        // what this estimate repairs.
+        self.estimate_accel(s.t, z);
         let o = self.horizontal.dvl(
             z,
             h.dvl_sigma * h.dvl_sigma,
@@ -159,6 +183,27 @@ impl Navigator {
             });
         }
         self.record(Kind::Dvl, o.verdict)
+    }
+
+    /// The heading-frame linear acceleration `[u_dot, v_dot]` for the attitude filter's
+    /// tilt correction: the difference of consecutive DVL velocities `z` (heading
+    /// frame, at `t`), each component at most `MAX_LINEAR_ACCEL`, low-passed with
+    /// `ahrs.linear_accel_tau`.
+    fn estimate_accel(&mut self, t: f64, z: [f64; 2]) {
+        let tau = self.cfg.ahrs.linear_accel_tau;
+        if let Some((t0, z0)) = self.dvl_prev {
+            let dt = t - t0;
+            if tau > 0.0 && dt > 0.0 && dt <= ACCEL_ESTIMATE_AGE {
+                let alpha = dt / (tau + dt);
+                for i in 0..2 {
+                    let d = ((z[i] - z0[i]) / dt).clamp(-MAX_LINEAR_ACCEL, MAX_LINEAR_ACCEL);
+                    self.accel_est[i] += alpha * (d - self.accel_est[i]);
+                }
+            } else {
+                self.accel_est = [0.0; 2];
+            }
+        }
+        self.dvl_prev = Some((t, z));
     }
 
     /// One position fix, fused at its time of validity (or at arrival, if so
@@ -194,9 +239,14 @@ impl Navigator {
         };
         let (_, _, psi) = self.ahrs.euler();
         let var = s.sigma * s.sigma;
+        let reacquire = if self.position_confirmed {
+            h.fix_reacquire
+        } else {
+            1
+        };
         let o = match self
             .horizontal
-            .fix(t, [s.north, s.east], var, psi, chi2, h.fix_reacquire)
+            .fix(t, [s.north, s.east], var, psi, chi2, reacquire)
         {
             Ok(o) => o,
             Err(r) => return self.record(Kind::Fix, Verdict::Refused(r)),
@@ -204,6 +254,7 @@ impl Navigator {
         self.innovations.fix = Some(o.nis);
         if matches!(o.verdict, Verdict::Accepted | Verdict::Reacquired) {
             self.t_fix = Some(s.t_valid);
+            self.position_confirmed |= self.position_initialized && o.verdict == Verdict::Accepted;
             self.position_initialized = true;
         }
         if o.verdict == Verdict::Reacquired {

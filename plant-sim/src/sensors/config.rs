@@ -141,7 +141,22 @@ sensor_table! {
         atmospheric_pressure: f64,
         /// Water temperature the sensor reports (deg C).
         temperature: f64,
+        /// Windows `[start, end)` (s) in which the sensor fails (see `failure`).
+        failures: Vec<[f64; 2]>,
+        /// How it fails in those windows: NaN readings, or stuck at its last reading.
+        failure: PressureFailure,
     }
+}
+
+/// How the pressure sensor fails in its `failures` windows.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PressureFailure {
+    /// Every reading NaN (a dead transducer, a broken I2C read).
+    #[default]
+    Nan,
+    /// The very reading before the window, repeated (a frozen driver).
+    Stuck,
 }
 
 sensor_table! {
@@ -396,6 +411,8 @@ impl SensorsConfig {
                 200_000.0,
             );
             opt_range(p, "sensors.pressure.temperature", s.temperature, -5.0, 50.0);
+            let windows = s.failures.as_deref().unwrap_or_default();
+            check_windows("sensors.pressure.failures", windows, p);
         }
         if let Some(d) = &self.dvl {
             d.common().check("sensors.dvl", &DVL, tick, p);

@@ -6,9 +6,15 @@
 //! the atmosphere plus noise). The sensor reports the pressure (Pa; HIL_SENSOR's
 //! abs_pressure, in hPa), the depth it implies (HIL_SENSOR's pressure_alt is its
 //! negative) and the water temperature (deg C, a constant).
+//!
+//! A scripted failure: in the windows `failures` (simulation time, s, `[start, end)`
+//! on the sample's time of validity) each reading is NaN (`failure = "nan"`, the
+//! default) or the last reading before the window, repeated bit for bit (`"stuck"`;
+//! NaN when the window starts with the first sample). The noise streams draw as ever,
+//! so the rest of the run is unchanged.
 
-use super::channel::{Channel, ChannelStats, Spec};
-use super::config::{self, PressureConfig};
+use super::channel::{self, Channel, ChannelStats, Spec};
+use super::config::{self, PressureConfig, PressureFailure};
 
 /// Absolute pressure (Pa) at depth `depth` (m, positive down).
 pub fn pascal(depth: f64, density: f64, gravity: f64, atmosphere: f64) -> f64 {
@@ -41,6 +47,11 @@ pub struct Pressure {
     gravity: f64,
     atmosphere: f64,
     temperature: f64,
+    failures: Vec<(u64, u64)>,
+    failure: PressureFailure,
+    /// The latest reading outside the failure windows.
+    last: Option<Reading>,
+    failed: u64,
 }
 
 impl Pressure {
@@ -58,6 +69,10 @@ impl Pressure {
             gravity,
             atmosphere: cfg.atmospheric_pressure.unwrap_or(atmosphere),
             temperature: cfg.temperature.unwrap_or(temperature),
+            failures: channel::windows_us(cfg.failures.as_deref().unwrap_or_default()),
+            failure: cfg.failure.unwrap_or_default(),
+            last: None,
+            failed: 0,
         }
     }
 
@@ -70,12 +85,34 @@ impl Pressure {
         }
         // The truth is floored at the surface, the noise is not.
         let pa = self.atmosphere + self.density * self.gravity * s.value[0];
-        Some(Reading {
+        let r = Reading {
             t_us: s.t_us,
             pressure_pa: pa,
             depth: depth_of(pa, self.density, self.gravity, self.atmosphere),
             temperature: self.temperature,
+        };
+        if !channel::in_windows(&self.failures, s.t_us) {
+            self.last = Some(r);
+            return Some(r);
+        }
+        self.failed += 1;
+        let nan = Reading {
+            pressure_pa: f64::NAN,
+            depth: f64::NAN,
+            ..r
+        };
+        Some(match (self.failure, self.last) {
+            (PressureFailure::Stuck, Some(last)) => Reading {
+                t_us: s.t_us,
+                ..last
+            },
+            _ => nan,
         })
+    }
+
+    /// Readings sent failed (in a `failures` window).
+    pub fn failed(&self) -> u64 {
+        self.failed
     }
 
     /// What it produced.
@@ -121,5 +158,46 @@ mod tests {
         println!("depth: mean {m:.5} (3.05), sd {sd:.5} (0.01)");
         assert!((m - 3.05).abs() < 4e-4 && (sd / 0.01 - 1.0).abs() < 0.03);
         assert_eq!(s.stats().samples, 20_000);
+    }
+
+    #[test]
+    fn a_failure_window_gives_nan_or_the_last_reading_and_changes_nothing_else() {
+        let base = "sigma = 0.01\nrate_hz = 50.0\n";
+        let mut ok = sensor(base);
+        let mut nan = sensor(&format!("{base}failures = [[1.0, 2.0]]\n"));
+        let mut stuck = sensor(&format!(
+            "{base}failures = [[1.0, 2.0]]\nfailure = \"stuck\"\n"
+        ));
+        let (mut before, mut failed) = (None, 0);
+        for k in 0..1000u64 {
+            let t = k * 4000;
+            let (a, b, c) = (ok.tick(t, 3.0), nan.tick(t, 3.0), stuck.tick(t, 3.0));
+            let Some(a) = a else {
+                assert!(b.is_none() && c.is_none());
+                continue;
+            };
+            let (b, c) = (b.unwrap(), c.unwrap());
+            if (1_000_000..2_000_000).contains(&a.t_us) {
+                failed += 1;
+                assert!(b.pressure_pa.is_nan() && b.depth.is_nan());
+                let last: Reading = before.unwrap();
+                assert_eq!((c.pressure_pa, c.t_us), (last.pressure_pa, a.t_us));
+            } else {
+                assert_eq!((a, a), (b, c), "the same noise outside the window");
+                before = Some(a);
+            }
+        }
+        assert_eq!((failed, nan.failed(), stuck.failed()), (50, 50, 50));
+        let bad: config::SensorsConfig = model::config::parse_toml(
+            "[pressure]\nfailures = [[2.0, 1.0]]\n",
+            std::path::Path::new("t.toml"),
+        )
+        .unwrap();
+        let mut p = model::Problems::new();
+        bad.check(0.004, &mut p);
+        assert!(
+            format!("{p:?}").contains("sensors.pressure.failures[0]"),
+            "{p:?}"
+        );
     }
 }

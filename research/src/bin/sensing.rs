@@ -42,6 +42,10 @@ struct Cli {
     /// Fault detector settings.
     #[arg(long, default_value = "config/fdi.toml")]
     fdi: PathBuf,
+    /// The ablation: a fused fix's correction reaches the observer as a step of its
+    /// measurement instead of as a correction of its state.
+    #[arg(long)]
+    no_observer_correction: bool,
 }
 
 fn main() -> std::process::ExitCode {
@@ -72,6 +76,7 @@ fn real_main(cli: Cli) -> Result<()> {
         fdi,
         nav: navigation::NavConfig::default(),
         nav_paper: navigation::NavConfig::default(),
+        correct_observer: !cli.no_observer_correction,
     };
     let (seeds, tuning) = if cli.quick {
         (1, 1)
@@ -92,8 +97,10 @@ fn real_main(cli: Cli) -> Result<()> {
     let mut md = format!(
         "# Issue 12 under realistic sensing\n\nEvaluation seeds {:?}, tuning seeds {:?}; \
          paper-trajectory runs {} s; realistic suite of `{}` (fix noise swept), \
-         navigator defaults; control at the IMU tick (250 Hz) on the fused estimate; \
-         ideal: the scenario's own pose at its own rate.\n\n",
+         navigator defaults (accelerometer-aided horizontal model) but its velocity \
+         random walk, calibrated below; the constant-velocity model as an ablation; \
+         control at the IMU tick (250 Hz) on the fused estimate; ideal: the scenario's \
+         own pose at its own rate.\n\n",
         plan.seeds,
         plan.tuning,
         plan.duration,

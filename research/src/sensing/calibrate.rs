@@ -1,5 +1,7 @@
-//! Calibration on the tuning seeds: the navigator's velocity random walk, then the
-//! constant of the FAESO's error-range rule ([`super::rule`]).
+//! Calibration on the tuning seeds: the navigator's velocity random walk (of its
+//! accelerometer-aided model), then the constant of the FAESO's error-range rule
+//! ([`super::rule`]). The constant-velocity model is kept as an ablation
+//! ([`super::studies::ablation`]) at the values the same calibration picked for it.
 
 use plant_sim::Scenario;
 
@@ -8,9 +10,10 @@ use super::studies::{
     Feed, Inputs, Job, Plan, SHIPPED_SIGMA, STATION_SETTLE, STATION_WINDOW, Track, run_jobs,
 };
 
-/// The grid of the navigator's velocity random walk (m^2/s^3) the calibration picks
-/// from (the navigation crate's default, 1e-3, first).
-pub const VELOCITY_NOISE_GRID: [f64; 9] = [1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0, 3.0, 10.0];
+/// The grid of the accelerometer-aided navigator's velocity random walk (m^2/s^3) the
+/// calibration picks from (the navigation crate's default, 5e-4, the noise rule's
+/// value, among them; docs/navigation.md).
+pub const VELOCITY_NOISE_GRID: [f64; 8] = [1e-5, 3e-5, 1e-4, 3e-4, 5e-4, 1e-3, 3e-3, 1e-2];
 
 /// Picks the navigator's velocity random walk on the tuning seeds: the value of
 /// [`VELOCITY_NOISE_GRID`] whose fused estimate is closest to the truth (mean

@@ -47,6 +47,8 @@ pub struct Chain {
     origin: [f64; 2],
     spike: Option<Spike>,
     stats: ChainStats,
+    /// What the fixes fused since the last `take_correction` changed (m, m/s).
+    correction: Option<(Vector4, Vector4)>,
 }
 
 /// The fix origin of a suite (the default origin when the table has none).
@@ -75,6 +77,7 @@ impl Chain {
             origin: origin_of(cfg),
             spike: None,
             stats: ChainStats::default(),
+            correction: None,
         }
     }
 
@@ -130,8 +133,19 @@ impl Chain {
                     east,
                     sigma: f.sigma,
                 };
+                let before = self.nav.estimate(now);
                 let v = self.nav.handle_fix(&fix, now);
                 counted(v, &mut s.fixes_refused, &mut s.reacquired);
+                if matches!(v, Verdict::Accepted | Verdict::Reacquired) {
+                    let after = self.nav.estimate(now);
+                    let d =
+                        |a: &Vector4, b: &Vector4| Vector4::new(b[0] - a[0], b[1] - a[1], 0.0, 0.0);
+                    let (dp, dv) = self
+                        .correction
+                        .get_or_insert((Vector4::zeros(), Vector4::zeros()));
+                    *dp += d(&before.eta, &after.eta);
+                    *dv += d(&before.eta_dot, &after.eta_dot);
+                }
             }
             Reading::Hil(h) => {
                 let t = h.time_usec as f64 * 1e-6;
@@ -154,6 +168,12 @@ impl Chain {
                 }
             }
         }
+    }
+
+    /// How the fixes fused since the last call changed the estimate (position and
+    /// rate, north and east; as the daemon's `sensing::Correction`), for the observer.
+    pub fn take_correction(&mut self) -> Option<(Vector4, Vector4)> {
+        self.correction.take()
     }
 
     /// What the chain counted.

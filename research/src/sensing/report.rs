@@ -41,7 +41,8 @@ pub fn calibration(md: &mut String, cal: &Calibration, plan: &Plan) {
     md.push_str(&format!(
         "## The navigator's velocity random walk (tuning seeds {:?})\n\n\
          Mean horizontal RMS of the fused estimate against truth at fix 0.2 m, FADSC+FAESO, \
-         per `horizontal.velocity_noise` (m^2/s^3; the crate's default 1e-3):\n\n",
+         per `horizontal.velocity_noise` of the accelerometer-aided model (m^2/s^3; the \
+         crate's default 5e-4, the noise rule's value):\n\n",
         plan.tuning
     ));
     for (name, k) in [
@@ -84,8 +85,22 @@ pub fn station(md: &mut String, jobs: &[Job], figs: &[Figures]) {
          | fed pose error: horizontal / depth (m) / heading (deg) RMS | nav 1-sigma (m) \
          | fixes refused / delivered |\n|---|---|---|---|---|---|---|---|\n",
     );
-    for feed in [Feed::Ideal, Feed::Realistic(super::studies::SHIPPED_SIGMA)] {
-        let p = select(jobs, figs, |j| j.feed == feed);
+    let realistic = Feed::Realistic(super::studies::SHIPPED_SIGMA);
+    let mut targets = String::new();
+    for (feed, label) in [
+        (Feed::Ideal, "FADSC+FAESO"),
+        (realistic, "FADSC+FAESO"),
+        (realistic, super::studies::CV_STATION),
+    ] {
+        let p = select(jobs, figs, |j| j.feed == feed && j.label == label);
+        if p.is_empty() {
+            continue;
+        }
+        let name = if label == super::studies::CV_STATION {
+            format!("{}, constant-velocity navigator", feed_name(feed))
+        } else {
+            feed_name(feed)
+        };
         let h = col(&p, |f| f.horizontal_rms);
         let m = col(&p, |f| f.horizontal_max);
         let z = col(&p, |f| f.depth_rms);
@@ -96,7 +111,7 @@ pub fn station(md: &mut String, jobs: &[Job], figs: &[Figures]) {
             md,
             "| {} | {:.4} ({:.4}) | {:.4} ({:.4}) | {:.4} ({:.4}) | {:.3} ({:.3}) \
              | {:.4} / {:.4} / {:.3} | {:.4} | {refused} / {delivered} |",
-            feed_name(feed),
+            name,
             mean(&h),
             max(&h),
             mean(&m),
@@ -110,7 +125,7 @@ pub fn station(md: &mut String, jobs: &[Job], figs: &[Figures]) {
             mean(&col(&p, |f| f.feed_heading_rms_deg)),
             mean(&col(&p, |f| f.nav_sigma_mean)),
         );
-        if let Feed::Realistic(_) = feed {
+        if feed == realistic && label == "FADSC+FAESO" {
             let worst = [max(&h), max(&m), max(&z), max(&psi)];
             let names = [
                 "horizontal RMS",
@@ -128,9 +143,10 @@ pub fn station(md: &mut String, jobs: &[Job], figs: &[Figures]) {
                     format!("{} <= {}: {ok}", names[i], TARGETS[i])
                 })
                 .collect();
-            let _ = writeln!(md, "\nTargets on the worst seed: {}.", verdict.join("; "));
+            targets = format!("\nTargets on the worst seed: {}.\n", verdict.join("; "));
         }
     }
+    md.push_str(&targets);
     md.push('\n');
 }
 
@@ -139,7 +155,13 @@ pub fn observers(md: &mut String, jobs: &[Job], figs: &[Figures], plan: &Plan) {
     md.push_str("## 2. Section 5.1: RMSEO (eq 33, N s^1/2), mean over the seeds\n\n");
     let mut feeds = vec![Feed::Ideal];
     feeds.extend(plan.sigmas.iter().map(|&s| Feed::Realistic(s)));
-    let labels = ["FxLESO", "FxHESO", "FAESO", "FAESO (rule)"];
+    let labels = [
+        "FxLESO",
+        "FxHESO",
+        "FAESO",
+        "FAESO (rule)",
+        super::studies::CV_OBSERVER,
+    ];
     for scale in crate::paper::OBSERVER_SCALES {
         let name = format!("paper_observers_s{scale}");
         let _ = write!(md, "s = {scale}\n\n| observer |");

@@ -49,6 +49,10 @@ pub struct Setup {
     pub measure_from: f64,
     /// A fix spike injected (realistic sensing only).
     pub spike: Option<Spike>,
+    /// A fused fix's correction of the estimate goes to the observer as a correction
+    /// of its state (`ControlLoop::correct`, as the daemon does); `false`: it reaches
+    /// the observer as a step of the measurement.
+    pub correct_observer: bool,
 }
 
 /// The figures of one run, from ground truth.
@@ -132,6 +136,11 @@ pub fn run(s: &Setup, reference: &dyn ReferenceSource) -> Figures {
             Some(c) => {
                 let p = &plant;
                 let e = c.tick(k as u64 * tick_us, &truth, || p.earth_acceleration(&cmd));
+                if let Some((d_pos, d_vel)) = c.take_correction() {
+                    if s.correct_observer {
+                        lp.correct(&d_pos, &d_vel);
+                    }
+                }
                 if t >= s.measure_from {
                     sig += e.eta_sigma[0].max(e.eta_sigma[1]);
                 }

@@ -44,6 +44,9 @@ pub struct Inputs {
     pub nav: NavConfig,
     /// ... on the paper's scenarios (the paper frame's 20 kN thrusters).
     pub nav_paper: NavConfig,
+    /// A fused fix's correction goes to the observer as a correction of its state
+    /// (`ControlLoop::correct`), as the daemon does; `false`: the ablation.
+    pub correct_observer: bool,
 }
 
 /// Seeds, sweep and durations.
@@ -77,6 +80,27 @@ pub enum Track {
     Paper,
     /// The station 2 m deep, reached from the surface.
     Station,
+}
+
+/// The constant-velocity ablation's velocity random walk (m^2/s^3), station keeping
+/// and paper frame: what the calibration (`super::calibrate`) picked for that model on the same tuning
+/// seeds (grid 1e-3 ... 10; docs/sensing-campaign.md).
+pub const CONSTANT_VELOCITY_NOISE: [f64; 2] = [0.03, 10.0];
+
+/// `nav` with the constant-velocity horizontal model and velocity random walk `q`.
+pub fn constant_velocity(nav: &NavConfig, q: f64) -> NavConfig {
+    let mut c = *nav;
+    c.horizontal.accel_aided = false;
+    c.horizontal.velocity_noise = q;
+    c
+}
+
+/// The inputs with the constant-velocity ablation's navigators.
+pub fn ablation(inp: &Inputs) -> Inputs {
+    let mut i = inp.clone();
+    i.nav = constant_velocity(&inp.nav, CONSTANT_VELOCITY_NOISE[0]);
+    i.nav_paper = constant_velocity(&inp.nav_paper, CONSTANT_VELOCITY_NOISE[1]);
+    i
 }
 
 /// One run of a study.
@@ -142,6 +166,7 @@ impl Inputs {
             fdi: None,
             measure_from: 10.0,
             spike: None,
+            correct_observer: self.correct_observer,
         }
     }
 }
@@ -161,12 +186,24 @@ pub fn run_jobs(jobs: &[Job], threads: usize, label: &str) -> Vec<Figures> {
     })
 }
 
+/// Row label of the constant-velocity ablation (station keeping).
+pub const CV_STATION: &str = "FADSC+FAESO, constant velocity";
+/// Row label of the constant-velocity ablation (Section 5.1).
+pub const CV_OBSERVER: &str = "FAESO, constant velocity";
+
 /// Station keeping in the current, FADSC+FAESO (the daemon's scheme, the paper's
-/// range, as the daemon flies it), ideal and realistic at 0.2 m, every seed.
+/// range, as the daemon flies it), ideal and realistic at 0.2 m, every seed; and the
+/// constant-velocity navigator's ablation (label [`CV_STATION`]).
 pub fn station_jobs(inp: &Inputs, plan: &Plan) -> Result<Vec<Job>, crate::Error> {
     let spec = inp.paper.controller("FADSC+FAESO")?;
     let mut jobs = Vec::new();
-    for feed in [Feed::Ideal, Feed::Realistic(SHIPPED_SIGMA)] {
+    let cv = ablation(inp);
+    let realistic = Feed::Realistic(SHIPPED_SIGMA);
+    for (label, feed, inp) in [
+        ("FADSC+FAESO", Feed::Ideal, inp),
+        ("FADSC+FAESO", realistic, inp),
+        (CV_STATION, realistic, &cv),
+    ] {
         for &seed in &plan.seeds {
             let mut setup = inp.setup(
                 &inp.station,
@@ -177,7 +214,7 @@ pub fn station_jobs(inp: &Inputs, plan: &Plan) -> Result<Vec<Job>, crate::Error>
             );
             setup.measure_from = STATION_SETTLE;
             jobs.push(Job {
-                label: "FADSC+FAESO".into(),
+                label: label.into(),
                 scenario: inp.station.name.clone(),
                 feed,
                 seed,
@@ -191,7 +228,8 @@ pub fn station_jobs(inp: &Inputs, plan: &Plan) -> Result<Vec<Job>, crate::Error>
 }
 
 /// Section 5.1: FxLESO, FxHESO, the FAESO with the paper's range and with the rule's,
-/// at s = 50 and 300, ideal and at every fix noise, every seed.
+/// at s = 50 and 300, ideal and at every fix noise, every seed; and the FAESO on the
+/// constant-velocity navigator (label [`CV_OBSERVER`]).
 pub fn observer_jobs(
     inp: &Inputs,
     plan: &Plan,
@@ -200,22 +238,25 @@ pub fn observer_jobs(
     let mut jobs = Vec::new();
     let mut feeds = vec![Feed::Ideal];
     feeds.extend(plan.sigmas.iter().map(|&s| Feed::Realistic(s)));
+    let cv = ablation(inp);
     for scale in crate::paper::OBSERVER_SCALES {
         let name = format!("paper_observers_s{scale}");
         let sc = inp.paper.scenario(&name)?;
         for &feed in &feeds {
             let mut specs = Vec::new();
             for (label, scheme) in crate::paper::OBSERVERS {
-                specs.push((label.to_string(), inp.paper.controller(scheme)?));
+                specs.push((label.to_string(), inp.paper.controller(scheme)?, inp));
             }
             if let Feed::Realistic(s) = feed {
                 let faeso = inp.paper.controller("FADSC+FAESO")?;
                 specs.push((
                     "FAESO (rule)".into(),
                     rule::with_range(&faeso, cal.range(s)),
+                    inp,
                 ));
+                specs.push((CV_OBSERVER.into(), faeso, &cv));
             }
-            for (label, spec) in &specs {
+            for (label, spec, inp) in &specs {
                 for &seed in &plan.seeds {
                     jobs.push(Job {
                         label: label.clone(),

@@ -181,7 +181,8 @@ impl Params {
     /// The table for these settings, in index order: [`table::SCHEME`], the FAESO's
     /// tunables, those of each scheme of [`SCHEMES`] in the controllers file (its
     /// law's, then its observer's unless a FAESO), [`table::LIMITS`], the gate's and
-    /// [`table::SWITCHES`], [`table::BATTERY`], [`table::OWNER`], [`table::PILOT`].
+    /// [`table::SWITCHES`], [`table::BATTERY`], [`table::OWNER`], [`table::PILOT`],
+    /// [`table::NAV_FAILSAFE`].
     pub fn new(s: &Settings) -> Self {
         let mut p = Params::default();
         for e in &table::SCHEME {
@@ -258,6 +259,7 @@ impl Params {
             .chain(&table::BATTERY)
             .chain(&table::OWNER)
             .chain(&table::PILOT)
+            .chain(&table::NAV_FAILSAFE)
         {
             p.entry(e, s);
         }

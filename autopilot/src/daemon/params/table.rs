@@ -6,13 +6,14 @@
 //!
 //! The groups are in parameter-index order (ground stations cache by index):
 //! [`SCHEME`], then the controllers' parameters, [`LIMITS`], the gate's `NAV_*`,
-//! [`SWITCHES`], [`BATTERY`], [`OWNER`] and [`PILOT`] (a new group goes last).
+//! [`SWITCHES`], [`BATTERY`], [`OWNER`], [`PILOT`] and [`NAV_FAILSAFE`] (a new group
+//! goes last).
 
 use control::fdi::FdiConfig;
 use model::config::Tunable;
 
 use super::super::battery::BatteryAction;
-use super::super::config::{AutopilotConfig, GcsAction, PilotSection};
+use super::super::config::{AutopilotConfig, DepthAction, GcsAction, NavAction, PilotSection};
 use super::super::limits::VehicleLimits;
 use super::{SCHEMES, Settings};
 
@@ -323,6 +324,7 @@ pub fn entries() -> impl Iterator<Item = &'static Entry> {
         .chain(&BATTERY)
         .chain(&OWNER)
         .chain(&PILOT)
+        .chain(&NAV_FAILSAFE)
 }
 
 /// The sticks in the hold modes (`daemon::pilot`), named, ranged and scaled as
@@ -449,4 +451,44 @@ pub const BATTERY: [Entry; 10] = [
     battery_action!(critical_action => "BATT_FS_CRT_ACT", "what the critical level does"),
     battery!(voltage_window_s => "BATT_VOLT_WIN", 0.0, 60.0, "s", "voltage moving-average window"),
     battery!(lost_timeout_s => "BATT_LOST_TIME", 0.0, 60.0, "s", "no reading this long: data lost (0 = off)"),
+];
+
+/// The failsafes of the navigation on the sensor suite (`daemon::sensing::watch`),
+/// named after ArduSub's EKF failsafe (FS_EKF_ACTION, FS_EKF_THRESH; `failsafe.cpp`
+/// `failsafe_ekf_check`) and its depth-sensor check (`failsafe_sensors_check`, which
+/// has no parameter in ArduSub). Last in index order (added after [`PILOT`]).
+///
+/// FS_EKF_THRESH is in metres of horizontal 1-sigma, not ArduSub's normalized
+/// variance: the navigator's position has no test ratio while it is dead-reckoned. Its
+/// top is the navigator's own `position_ok` bound (1 m): above it the position is lost
+/// anyway. The default 1 m lets 30 s of DVL dead reckoning go on (the 1-sigma grows by
+/// a few cm) and trips within seconds of losing the DVL too (docs/sensors.md).
+#[rustfmt::skip]
+pub const NAV_FAILSAFE: [Entry; 3] = [
+    Entry {
+        tunable: Tunable::choice("failsafe.ekf_action", "FS_EKF_ACTION", &NavAction::NAMES, 0.0,
+            "position lost in AUTO, GUIDED, POSHOLD, RTL: 0 off, 1 warn, 2 disarm, 3 ALT_HOLD, 4 SURFACE"),
+        file: Some(|c| f64::from(c.failsafe.ekf_action as u8)),
+        get: |s| f64::from(s.failsafe.ekf_action as u8),
+        set: |s, v| {
+            s.failsafe.ekf_action = NavAction::ALL[v as usize];
+            Ok(())
+        },
+        cap: None,
+        disarmed_only: false,
+    },
+    at!(failsafe.ekf_threshold => "FS_EKF_THRESH", 0.05, 1.0, "m",
+        "position lost above this horizontal 1-sigma"),
+    Entry {
+        tunable: Tunable::choice("failsafe.depth_action", "FS_DEPTH_ACTION", &DepthAction::NAMES, 0.0,
+            "depth lost in a mode holding depth: 0 off, 1 warn, 2 disarm, 3 SURFACE (thrust up)"),
+        file: Some(|c| f64::from(c.failsafe.depth_action as u8)),
+        get: |s| f64::from(s.failsafe.depth_action as u8),
+        set: |s, v| {
+            s.failsafe.depth_action = DepthAction::ALL[v as usize];
+            Ok(())
+        },
+        cap: None,
+        disarmed_only: false,
+    },
 ];

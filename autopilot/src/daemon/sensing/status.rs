@@ -5,8 +5,10 @@
 use navigation::{Kind, Reason};
 use serde::Serialize;
 
+use super::fitness::MAG_TIMEOUT;
 use super::input::WireRefusal;
-use super::{Flying, MAG_TIMEOUT, Sensing, UNHEALTHY_FOR, add, kind_name};
+use super::watch::WatchReport;
+use super::{Flying, Sensing, UNHEALTHY_FOR, add, kind_name};
 
 /// Presence and health of one sensor (SYS_STATUS), as ArduPilot's
 /// `GCS::update_sensor_status_flags` fills them: present (and enabled) once it has
@@ -104,6 +106,8 @@ pub struct SensingReport {
     pub odometry_not_flown: u64,
     /// Per kind: imu, mag, pressure, dvl, fix.
     pub kinds: Vec<(&'static str, KindReport)>,
+    /// The episodes once flown: dead reckoning, DVL, position and depth lost.
+    pub failsafes: WatchReport,
 }
 
 impl Sensing {
@@ -202,6 +206,7 @@ impl Sensing {
             ticks_held: self.ticks_held,
             odometry_not_flown: self.odometry_not_flown,
             kinds,
+            failsafes: self.watch.report(),
         }
     }
 }

@@ -1,0 +1,23 @@
+//! What a fused fix changed in the estimate, for the observer.
+
+use model::Vector4;
+
+/// How a fused fix changed the estimate now: horizontal position (m) and its rate
+/// (m/s), earth frame; depth and heading entries are 0 (a fix measures neither).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Correction {
+    /// Position change `[n, e, 0, 0]` (m).
+    pub d_pos: Vector4,
+    /// Velocity change `[n_dot, e_dot, 0, 0]` (m/s).
+    pub d_vel: Vector4,
+}
+
+impl Correction {
+    pub(super) fn between(before: &navigation::Estimate, after: &navigation::Estimate) -> Self {
+        let d = |a: &Vector4, b: &Vector4| Vector4::new(b[0] - a[0], b[1] - a[1], 0.0, 0.0);
+        Correction {
+            d_pos: d(&before.eta, &after.eta),
+            d_vel: d(&before.eta_dot, &after.eta_dot),
+        }
+    }
+}

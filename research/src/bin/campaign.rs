@@ -1,0 +1,137 @@
+//! `campaign`: the Monte Carlo campaign of every scheme (see `research::montecarlo`
+//! and docs/campaign.md).
+//!
+//! `campaign run --cases 1000 --seed 1 --out out/mc` runs every case for every scheme
+//! of the controllers file; `--shard K/N` only the cases `i` with `i mod N = K - 1`;
+//! `campaign merge --out out/mc out/mc-1 out/mc-2 ...` combines shard directories
+//! into the directory one unsharded run writes, byte for byte.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+
+use research::montecarlo::{self, Options, merge, run, shard::Shard};
+
+/// Monte Carlo campaign: every scheme on the same randomized cases.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Runs the campaign's cases (or one shard of them) and writes an output
+    /// directory.
+    Run {
+        /// Cases of the whole campaign.
+        #[arg(long, default_value_t = 1000)]
+        cases: u64,
+        /// Master seed: case i is drawn from (seed, i) alone.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output directory (campaign.json, cases.jsonl, runs.jsonl, summary.md, SVGs).
+        #[arg(long)]
+        out: PathBuf,
+        /// Run only shard K of N (1-based): the cases i with i mod N = K - 1.
+        #[arg(long, default_value = "1/1")]
+        shard: Shard,
+        /// Worker threads (default: available cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Controllers file (default: the embedded config/controllers.toml); every
+        /// scheme in it runs.
+        #[arg(long)]
+        controllers: Option<PathBuf>,
+        /// The scheme whose wins are counted (default: the daemon's, the
+        /// `[vehicle] controller` of config/autopilot.toml).
+        #[arg(long)]
+        default: Option<String>,
+        /// Simulated seconds per run.
+        #[arg(long, default_value_t = montecarlo::DURATION)]
+        duration: f64,
+    },
+    /// Merges shard directories into one (the same bytes as an unsharded run).
+    Merge {
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Shard directories (written by `campaign run --shard K/N`).
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+    },
+}
+
+fn main() -> std::process::ExitCode {
+    match real_main(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("campaign: error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn headline(out: &std::path::Path) -> Result<()> {
+    let p = out.join(montecarlo::output::SUMMARY);
+    let md = std::fs::read_to_string(&p).with_context(|| p.display().to_string())?;
+    if let Some(l) = md.lines().find(|l| l.starts_with("**")) {
+        println!("{l}");
+    }
+    println!("summary: {}", p.display());
+    Ok(())
+}
+
+fn real_main(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Run {
+            cases,
+            seed,
+            out,
+            shard,
+            threads,
+            controllers,
+            default,
+            duration,
+        } => {
+            let schemes = run::schemes(controllers.as_deref())?;
+            let opts = Options {
+                cases,
+                seed,
+                duration,
+                shard,
+                threads: threads
+                    .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+                schemes,
+                default: default.unwrap_or_else(run::daemon_default),
+            };
+            opts.check()?;
+            let inputs = run::Inputs::embedded()?;
+            let started = std::time::Instant::now();
+            let figs = montecarlo::run_campaign(&inputs, &opts, &out)?;
+            let runs = shard.cases(cases).count() * opts.schemes.len();
+            let secs = started.elapsed().as_secs_f64();
+            eprintln!(
+                "campaign: {runs} runs of {duration} s on {} threads in {secs:.1} s \
+                 ({:.3} s per run and thread), {} figures",
+                opts.threads,
+                secs * opts.threads as f64 / runs.max(1) as f64,
+                figs.len()
+            );
+            headline(&out)
+        }
+        Command::Merge { out, shards } => {
+            let (meta, figs) = merge::merge(&out, &shards)?;
+            eprintln!(
+                "campaign: merged {} directories: {} cases x {} schemes, {} figures",
+                shards.len(),
+                meta.cases,
+                meta.schemes.len(),
+                figs.len()
+            );
+            headline(&out)
+        }
+    }
+}

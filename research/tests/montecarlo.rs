@@ -1,0 +1,168 @@
+//! The Monte Carlo campaign's guarantees: shards merged are byte-identical to one
+//! unsharded run, results do not depend on the thread count, bad shards are refused,
+//! cases are deterministic. Short runs (seconds in all).
+
+use std::path::{Path, PathBuf};
+
+use research::montecarlo::{self, Options, cases, merge, output, run, shard::Shard};
+
+const DURATION: f64 = 1.5;
+
+fn opts(cases: u64, shard: Shard, threads: usize) -> Options {
+    Options {
+        cases,
+        seed: 42,
+        duration: DURATION,
+        shard,
+        threads,
+        schemes: run::schemes(None).unwrap(),
+        default: run::daemon_default(),
+    }
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("montecarlo-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn files(d: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn shards_merged_are_byte_identical_to_one_run() {
+    let inputs = run::Inputs::embedded().unwrap();
+    let n = 7;
+    let whole = dir("whole");
+    montecarlo::run_campaign(&inputs, &opts(n, Shard::WHOLE, 2), &whole).unwrap();
+    let shards: Vec<PathBuf> = (1..=3)
+        .map(|k| {
+            let d = dir(&format!("shard{k}"));
+            let s = Shard { index: k, count: 3 };
+            montecarlo::run_campaign(&inputs, &opts(n, s, 1), &d).unwrap();
+            d
+        })
+        .collect();
+    let merged = dir("merged");
+    // Any order of the inputs.
+    let (meta, _) = merge::merge(
+        &merged,
+        &[shards[2].clone(), shards[0].clone(), shards[1].clone()],
+    )
+    .unwrap();
+    assert_eq!(meta.shard, "1/1");
+    let (a, b) = (files(&whole), files(&merged));
+    let names: Vec<&str> = a.iter().map(|f| f.0.as_str()).collect();
+    for f in [
+        "campaign.json",
+        "cases.jsonl",
+        "runs.jsonl",
+        "summary.md",
+        "pareto_campaign.svg",
+    ] {
+        assert!(names.contains(&f), "{f} missing: {names:?}");
+    }
+    assert_eq!(names, b.iter().map(|f| f.0.as_str()).collect::<Vec<_>>());
+    for (x, y) in a.iter().zip(&b) {
+        assert!(x.1 == y.1, "{} differs", x.0);
+    }
+    let c = output::read(&whole).unwrap();
+    assert_eq!(c.rows.len() as u64, n * c.meta.schemes.len() as u64);
+    assert_eq!(c.cases.len() as u64, n);
+
+    // A shard missing, or one twice, is refused.
+    let e = merge::merge(&dir("partial"), &shards[..2])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("in no input"), "{e}");
+    let twice = [
+        shards[0].clone(),
+        shards[0].clone(),
+        shards[1].clone(),
+        shards[2].clone(),
+    ];
+    let e = merge::merge(&dir("twice"), &twice).unwrap_err().to_string();
+    assert!(e.contains("twice"), "{e}");
+}
+
+#[test]
+fn rows_do_not_depend_on_the_thread_count() {
+    let inputs = run::Inputs::embedded().unwrap();
+    let one = montecarlo::run_shard(&inputs, &opts(4, Shard::WHOLE, 1));
+    let three = montecarlo::run_shard(&inputs, &opts(4, Shard::WHOLE, 3));
+    assert_eq!(one, three);
+    assert!(
+        one.1.iter().all(|l| l.contains("\"status\":\"ok\"")),
+        "{:#?}",
+        one.1
+    );
+}
+
+#[test]
+fn bad_shards_are_refused() {
+    for (text, why) in [
+        ("0/3", "K is 0"),
+        ("4/3", "K is larger than N"),
+        ("1/0", "N is 0"),
+        ("x", "no '/'"),
+        ("a/3", "K is not a number"),
+    ] {
+        let e = text.parse::<Shard>().unwrap_err().to_string();
+        assert!(e.contains(why) && e.contains(text), "{text}: {e}");
+    }
+    assert_eq!(
+        "2/5".parse::<Shard>().unwrap(),
+        Shard { index: 2, count: 5 }
+    );
+    // And by the binary, before running anything.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_campaign"))
+        .args(["run", "--cases", "3", "--out"])
+        .arg(dir("refused"))
+        .args(["--shard", "4/3"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("K is larger than N"), "{err}");
+}
+
+#[test]
+fn cases_are_deterministic_and_independent_of_the_count() {
+    let a = cases::all(9, 50, 60.0);
+    assert_eq!(a, cases::all(9, 50, 60.0));
+    assert_eq!(a[..10], cases::all(9, 10, 60.0)[..]);
+    assert_eq!(a[37], cases::generate(9, 37, 60.0));
+    assert_ne!(a, cases::all(10, 50, 60.0));
+    let seeds: std::collections::BTreeSet<u64> = a.iter().map(|c| c.seed).collect();
+    assert_eq!(seeds.len(), a.len());
+    // A case survives its JSON line (serde_json parses floats to within an ulp; a
+    // shard regenerates its cases from the seed, never from the line).
+    let line = serde_json::to_string(&a[3]).unwrap();
+    let b: cases::Case = serde_json::from_str(&line).unwrap();
+    assert_eq!(
+        (b.index, b.seed, b.scenario, b.frame),
+        (a[3].index, a[3].seed, a[3].scenario, a[3].frame)
+    );
+    let close = |x: f64, y: f64| (x - y).abs() <= 1e-12 * x.abs().max(1.0);
+    assert!(close(b.scale, a[3].scale) && close(b.sigma_position, a[3].sigma_position));
+}
+
+#[test]
+fn a_default_not_in_the_file_is_refused() {
+    let mut o = opts(1, Shard::WHOLE, 1);
+    o.default = "NOPE".to_string();
+    let e = o.check().unwrap_err().to_string();
+    assert!(e.contains("NOPE"), "{e}");
+}
