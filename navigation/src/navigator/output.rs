@@ -35,6 +35,16 @@ pub struct Estimate {
     pub health: Health,
 }
 
+impl Estimate {
+    /// How the horizontal estimate moved from `self` to `later` (the same instant
+    /// before and after a fix, say): `([dn, de, 0, 0], [dn_dot, de_dot, 0, 0])` (m,
+    /// m/s), the shape `control::ControlLoop::correct` takes.
+    pub fn horizontal_change(&self, later: &Estimate) -> (Vector4, Vector4) {
+        let d = |a: &Vector4, b: &Vector4| Vector4::new(b[0] - a[0], b[1] - a[1], 0.0, 0.0);
+        (d(&self.eta, &later.eta), d(&self.eta_dot, &later.eta_dot))
+    }
+}
+
 impl Navigator {
     /// The estimate at `now` (s). Always finite.
     pub fn estimate(&self, now: f64) -> Estimate {

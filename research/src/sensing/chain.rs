@@ -137,14 +137,12 @@ impl Chain {
                 let v = self.nav.handle_fix(&fix, now);
                 counted(v, &mut s.fixes_refused, &mut s.reacquired);
                 if matches!(v, Verdict::Accepted | Verdict::Reacquired) {
-                    let after = self.nav.estimate(now);
-                    let d =
-                        |a: &Vector4, b: &Vector4| Vector4::new(b[0] - a[0], b[1] - a[1], 0.0, 0.0);
+                    let (p, v) = before.horizontal_change(&self.nav.estimate(now));
                     let (dp, dv) = self
                         .correction
                         .get_or_insert((Vector4::zeros(), Vector4::zeros()));
-                    *dp += d(&before.eta, &after.eta);
-                    *dv += d(&before.eta_dot, &after.eta_dot);
+                    *dp += p;
+                    *dv += v;
                 }
             }
             Reading::Hil(h) => {

@@ -14,10 +14,7 @@ pub struct Correction {
 
 impl Correction {
     pub(super) fn between(before: &navigation::Estimate, after: &navigation::Estimate) -> Self {
-        let d = |a: &Vector4, b: &Vector4| Vector4::new(b[0] - a[0], b[1] - a[1], 0.0, 0.0);
-        Correction {
-            d_pos: d(&before.eta, &after.eta),
-            d_vel: d(&before.eta_dot, &after.eta_dot),
-        }
+        let (d_pos, d_vel) = before.horizontal_change(after);
+        Correction { d_pos, d_vel }
     }
 }

@@ -12,7 +12,7 @@ impl Sensing {
     /// Whether arming may proceed as far as the sensors go: not flying on the fused
     /// estimate, or the navigator healthy (attitude, depth, position) now.
     pub fn prearm_ok(&self) -> bool {
-        self.flying != Flying::Fused || self.healthy(&self.navigator.health(self.t))
+        self.prearm_failure().is_none()
     }
 
     /// Why the navigator is not fit to fly, for the arming refusal (`None`: fit, or
