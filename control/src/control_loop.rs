@@ -208,12 +208,14 @@ impl ControlLoop {
         }
     }
 
-    /// The navigation filter corrected its estimate of the past (a delayed fix): the
-    /// measurements since the fix's time of validity were off by `d_pos` (m, rad)
-    /// growing at `d_vel` (m/s, rad/s). The observer's state takes the correction
-    /// ([`crate::eso::Observer::correct`]); the disturbance estimate, and so the fault
-    /// detector's residual, do not see it. Call it between steps, with the estimate's
-    /// change across the fix at the same time.
+    /// The navigation filter corrected its estimate of the past (a fix, DVL velocity or
+    /// pressure fused): the measurements were off by `d_pos` (m, rad) growing at
+    /// `d_vel` (m/s, rad/s). The observer's state and the law's filter take the
+    /// correction ([`crate::eso::Observer::correct`], [`crate::dsc::Dsc::correct`]), so
+    /// the disturbance estimate does not see it. The fault detector does not take it:
+    /// its observer sees the fused estimate's steps, and its noise estimate with them
+    /// (docs/fault-detection.md, "Fed a fused estimate"). Call it between steps, with
+    /// the estimate's change across the fusions at the same time.
     pub fn correct(&mut self, d_pos: &Vector4, d_vel: &Vector4) {
         self.controller.correct(d_pos, d_vel);
     }

@@ -162,9 +162,14 @@ impl Controller {
         self.observer.shift(d);
     }
 
-    /// A correction of the measurement's past (see [`Observer::correct`]).
+    /// A correction of the measurement's past (see [`Observer::correct`]), taken by
+    /// the observer and by the dynamic surface law's filter ([`Dsc::correct`]); the
+    /// other laws hold no state of the measurement's derivative.
     pub fn correct(&mut self, d_pos: &Vector4, d_vel: &Vector4) {
         self.observer.correct(d_pos, d_vel);
+        if let Law::Dsc(d) = &mut self.law {
+            d.correct(d_pos);
+        }
     }
 
     /// Runs the observer only, keeping the applied force: for measurements between two

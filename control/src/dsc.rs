@@ -73,6 +73,19 @@ impl Dsc {
         self.started = false;
     }
 
+    /// The measurement's past corrected by `d_pos` (m, rad; see
+    /// [`crate::eso::Observer::correct`]): the filter state moves with the input it
+    /// would have had, `x2d -= k1 d_pos`, so that the correction reaches the law as
+    /// the proportional action of the cascade (`k1 k2 d_pos`) and not through the
+    /// filter's derivative (`rho k1 d_pos`, 90 m/s^2 for a 0.3 m fix at rho = 100).
+    /// Exact when the error corrected was constant over the filter's time constant
+    /// (`1/rho`, 0.01-0.1 s; a fix corrects the last 0.5 s or more).
+    pub fn correct(&mut self, d_pos: &Vector4) {
+        if self.started {
+            self.x2d -= self.k1.component_mul(d_pos);
+        }
+    }
+
     /// Filter bandwidth rho in use on each channel (1/s).
     pub fn rho(&self) -> Vector4 {
         self.rho

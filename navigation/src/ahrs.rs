@@ -22,6 +22,30 @@ const MAX_MAG_INTERVAL: f64 = 0.1;
 /// Smallest horizontal field that gives a heading (gauss).
 const MIN_HORIZONTAL_FIELD: f64 = 0.02;
 
+/// Two DVL velocities further apart than this (s) are not differenced for the tilt.
+const MAX_AIDING_INTERVAL: f64 = 1.0;
+
+/// A velocity-aided tilt error is applied for at most this long after it was
+/// measured (s); then the accelerometer alone corrects the tilt again.
+const MAX_AIDING_AGE: f64 = 0.5;
+
+/// The velocity-aided tilt (ArduPilot's DCM drift correction, `AP_AHRS_DCM::
+/// drift_correction`, with the DVL for the GPS): between two DVL velocities the mean
+/// earth-frame specific force must equal the velocity's change per second minus
+/// gravity, whatever the vehicle did in between; what it misses is a tilt error.
+#[derive(Debug, Clone, Copy, Default)]
+struct Aiding {
+    /// Earth-frame specific force integrated since the last velocity (m/s).
+    f_sum: Vector3<f64>,
+    /// ... over this long (s).
+    f_dt: f64,
+    /// The last velocity (its time, s; earth frame, m/s).
+    last: Option<(f64, Vector3<f64>)>,
+    /// The last tilt error measured (earth frame, the axis-angle of the measured down
+    /// onto the estimated one, rad), and the time since it was (s).
+    held: Option<(Vector3<f64>, f64)>,
+}
+
 /// The attitude filter.
 #[derive(Debug, Clone)]
 pub(crate) struct Ahrs {
@@ -41,6 +65,7 @@ pub(crate) struct Ahrs {
     /// Tilt variance per axis (rad^2): the alignment's, decaying with the tilt loop.
     tilt_var: f64,
     streak: Streak,
+    aiding: Aiding,
     /// Last normalized heading innovation squared.
     pub(crate) last_nis: Option<f64>,
     /// Last heading innovation, magnetometer minus estimate (rad).
@@ -66,6 +91,7 @@ impl Ahrs {
             since_mag: 0.0,
             tilt_var: 0.0,
             streak: Streak::default(),
+            aiding: Aiding::default(),
             last_nis: None,
             last_innovation: 0.0,
         }
@@ -150,10 +176,40 @@ impl Ahrs {
         true
     }
 
+    /// A DVL velocity `v_body` (m/s, body frame) valid at `t` (s), or `None`: no
+    /// bottom lock. With the previous one at most `MAX_AIDING_INTERVAL` before, it
+    /// measures the tilt error ([`Aiding`]): `g_e = (v_e - v_e0) / dt - mean(R f)`
+    /// should be `g` straight down. A difference whose `|g_e|` is off `g` by more than
+    /// `accel_tolerance` is a bad velocity and is not used.
+    pub(crate) fn velocity(&mut self, t: f64, v_body: Option<&Vector3<f64>>) {
+        let a = &mut self.aiding;
+        let Some(v_body) = v_body.filter(|_| self.aligned) else {
+            *a = Aiding {
+                held: a.held,
+                ..Aiding::default()
+            };
+            return;
+        };
+        let v_e = self.q * v_body;
+        if let Some((t0, v0)) = a.last {
+            let dt = t - t0;
+            if dt > 0.0 && dt <= MAX_AIDING_INTERVAL && a.f_dt > 0.5 * dt {
+                let g_e = (v_e - v0) / dt - a.f_sum / a.f_dt;
+                let n = g_e.norm();
+                if (n - self.env.gravity).abs() <= self.cfg.accel_tolerance {
+                    a.held = Some(((g_e / n).cross(&down()), 0.0));
+                }
+            }
+        }
+        a.last = Some((t, v_e));
+        a.f_sum = Vector3::zeros();
+        a.f_dt = 0.0;
+    }
+
     /// One IMU step of `dt` seconds. `mag` is the field when the sample's
     /// magnetometer part passed its range checks; `vel` the horizontal velocity in
-    /// the level frame (m/s) for the centripetal correction, `lin` its rate of change
-    /// `[u_dot, v_dot]` (m/s^2): both are removed from the specific force before it
+    /// the level frame (m/s): when no DVL velocity measured the tilt lately, its
+    /// centripetal part is removed from the specific force before this sample
     /// corrects the tilt. Returns the
     /// magnetometer verdict (`None`: no magnetometer in the sample) and whether this
     /// step aligned the filter.
@@ -164,7 +220,7 @@ impl Ahrs {
         accel: &Vector3<f64>,
         mag: Option<&Vector3<f64>>,
         vel: [f64; 2],
-        lin: [f64; 2],
+        clipped: bool,
     ) -> (Option<Verdict>, bool) {
         let (cfg, env) = (self.cfg, self.env);
         if !self.aligned {
@@ -181,17 +237,38 @@ impl Ahrs {
         self.rate = omega;
         let down_pred = self.q.inverse() * down();
 
-        // Tilt: the measured down direction against the predicted one.
-        let v_body = Vector3::new(vel[0], vel[1], 0.0);
-        let gravity_part = accel - omega.cross(&v_body) - Vector3::new(lin[0], lin[1], 0.0);
+        // Tilt: the measured down direction against the predicted one; from the DVL's
+        // velocity change while one was measured lately, else from this sample.
+        let aiding = &mut self.aiding;
+        if clipped {
+            // The interval's integral is wrong: the next DVL velocity starts a new one.
+            aiding.last = None;
+        } else if aiding.last.is_some() {
+            aiding.f_sum += (self.q * accel) * dt;
+            aiding.f_dt += dt;
+        }
+        let held = match &mut aiding.held {
+            Some((e, age)) if *age <= MAX_AIDING_AGE => {
+                *age += dt;
+                Some(self.q.inverse() * *e)
+            }
+            _ => None,
+        };
         let mut sigma_tilt = Vector3::zeros();
-        let g_norm = gravity_part.norm();
-        let decay = if (g_norm - env.gravity).abs() <= cfg.accel_tolerance {
-            let down_meas = -gravity_part / g_norm;
-            sigma_tilt = down_meas.cross(&down_pred);
+        let decay = if let Some(e) = held.filter(|_| cfg.velocity_aided) {
+            sigma_tilt = e;
             (1.0 - cfg.tilt_kp * dt).max(0.0)
         } else {
-            1.0
+            let v_body = Vector3::new(vel[0], vel[1], 0.0);
+            let gravity_part = accel - omega.cross(&v_body);
+            let g_norm = gravity_part.norm();
+            if !clipped && (g_norm - env.gravity).abs() <= cfg.accel_tolerance {
+                let down_meas = -gravity_part / g_norm;
+                sigma_tilt = down_meas.cross(&down_pred);
+                (1.0 - cfg.tilt_kp * dt).max(0.0)
+            } else {
+                1.0
+            }
         };
         self.tilt_var = (decay * decay * self.tilt_var + cfg.gyro_noise.powi(2) * dt).min(1.0);
 
@@ -296,7 +373,7 @@ mod tests {
         let mut a = Ahrs::new(&cfg, &env);
         let dt = 0.004;
         for _ in 0..(250 * 120) {
-            a.step(dt, &bias, &f, Some(&m), [0.0, 0.0], [0.0, 0.0]);
+            a.step(dt, &bias, &f, Some(&m), [0.0, 0.0], false);
         }
         let (er, ep, ey) = a.euler();
         assert!((er - roll).abs() < 1e-3, "roll {er}");
@@ -315,18 +392,11 @@ mod tests {
         let m = Vector3::new(0.2, 0.0, 0.4);
         let mut a = Ahrs::new(&cfg, &env);
         for _ in 0..2500 {
-            a.step(
-                0.004,
-                &Vector3::zeros(),
-                &f,
-                Some(&m),
-                [0.0, 0.0],
-                [0.0, 0.0],
-            );
+            a.step(0.004, &Vector3::zeros(), &f, Some(&m), [0.0, 0.0], false);
         }
         let settled = a.heading_sigma();
         for _ in 0..2500 {
-            a.step(0.004, &Vector3::zeros(), &f, None, [0.0, 0.0], [0.0, 0.0]);
+            a.step(0.004, &Vector3::zeros(), &f, None, [0.0, 0.0], false);
         }
         assert!(
             a.heading_sigma() > 2.0 * settled,

@@ -63,10 +63,12 @@ pub struct AhrsConfig {
     pub gyro_bias_sigma: f64,
     /// Magnetometer noise per axis and sample, 1 sigma (gauss).
     pub mag_noise: f64,
-    /// Time constant (s) of the low-pass on the DVL velocity's rate of change that is
-    /// removed, with the centripetal part, from the specific force before it corrects
-    /// the tilt (so that a sustained acceleration is not taken for a tilt); 0 disables.
-    pub linear_accel_tau: f64,
+    /// The tilt is corrected from the DVL's velocity change (the mean earth-frame
+    /// specific force between two DVL velocities against their difference, as
+    /// ArduPilot's DCM does with GPS velocity), so that no acceleration is taken for a
+    /// tilt; from each accelerometer sample alone while the DVL is silent. `false`:
+    /// always from each sample (the ablation).
+    pub velocity_aided: bool,
     /// Allowed range of the magnetic field norm (gauss).
     pub mag_norm: [f64; 2],
     /// Heading gate (sigmas of the innovation).
@@ -146,6 +148,12 @@ pub struct Limits {
     pub max_rate: f64,
     /// Largest specific force per axis (m/s^2).
     pub max_accel: f64,
+    /// A specific force component at or beyond this (m/s^2) is taken as clipped: the
+    /// accelerometer's full-scale range less 1 % (default for 16 g, 156.9 m/s^2). A
+    /// clipped sample still turns the attitude (the gyro), but neither corrects the
+    /// tilt nor is trusted for the velocity: its noise is taken as
+    /// [`crate::navigator::CLIPPED_ACCEL_NOISE`].
+    pub accel_clip: f64,
     /// Largest DVL speed per axis (m/s).
     pub max_speed: f64,
     /// Largest fix coordinate (m).
@@ -223,7 +231,7 @@ impl Default for AhrsConfig {
             gyro_bias_walk: 1e-5,
             gyro_bias_sigma: 0.01,
             mag_noise: 0.003,
-            linear_accel_tau: 0.5,
+            velocity_aided: true,
             mag_norm: [0.1, 2.0],
             mag_gate_sigmas: 5.0,
             mag_reacquire: 100,
@@ -273,6 +281,7 @@ impl Default for Limits {
         Limits {
             max_rate: 35.0,
             max_accel: 160.0,
+            accel_clip: 155.3,
             max_speed: 10.0,
             max_range: 1e6,
             fix_sigma: [1e-3, 100.0],
@@ -327,7 +336,6 @@ impl NavConfig {
         p.positive("ahrs.gyro_bias_walk", a.gyro_bias_walk);
         p.positive("ahrs.gyro_bias_sigma", a.gyro_bias_sigma);
         p.positive("ahrs.mag_noise", a.mag_noise);
-        p.range("ahrs.linear_accel_tau", a.linear_accel_tau, 0.0, 100.0);
         interval(&mut p, "ahrs.mag_norm", a.mag_norm, 1e-3, 100.0);
         p.range("ahrs.mag_gate_sigmas", a.mag_gate_sigmas, 1.0, 100.0);
         p.check(a.mag_reacquire >= 1, "ahrs.mag_reacquire", "must be >= 1");
@@ -375,6 +383,7 @@ impl NavConfig {
         let l = &self.limits;
         p.positive("limits.max_rate", l.max_rate);
         p.positive("limits.max_accel", l.max_accel);
+        p.positive("limits.accel_clip", l.accel_clip);
         p.positive("limits.max_speed", l.max_speed);
         p.range("limits.max_range", l.max_range, 1.0, 1e8);
         interval(&mut p, "limits.fix_sigma", l.fix_sigma, 1e-6, 1e4);

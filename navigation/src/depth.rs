@@ -29,6 +29,8 @@ pub(crate) struct Depth {
     initialized: bool,
     /// Last vertical acceleration input (m/s^2, down).
     accel: f64,
+    /// Extra acceleration noise density of the coming interval (m^2/s^3).
+    extra_q: f64,
     streak: Streak,
     /// Last normalized innovation squared.
     pub(crate) last_nis: Option<f64>,
@@ -46,6 +48,7 @@ impl Depth {
             t: f64::NEG_INFINITY,
             initialized: false,
             accel: 0.0,
+            extra_q: 0.0,
             streak: Streak::default(),
             last_nis: None,
             same_value: f64::NAN,
@@ -77,7 +80,7 @@ impl Depth {
             self.x[2],
         );
         let f = Matrix3::new(1.0, dt, -dt * dt / 2.0, 0.0, 1.0, -dt, 0.0, 0.0, 1.0);
-        let qa = cfg.accel_noise * cfg.accel_noise;
+        let qa = cfg.accel_noise * cfg.accel_noise + self.extra_q;
         let qb = cfg.accel_bias_walk * cfg.accel_bias_walk;
         let q = Matrix3::new(
             qa * dt.powi(3) / 3.0,
@@ -98,7 +101,14 @@ impl Depth {
 
     /// Propagates to `t` (s) with the vertical acceleration `accel` (m/s^2, down,
     /// gravity removed) from now on; `max_dt` bounds one step.
-    pub(crate) fn predict(&mut self, t: f64, accel: f64, max_dt: f64, cfg: &DepthConfig) {
+    pub(crate) fn predict(
+        &mut self,
+        t: f64,
+        accel: f64,
+        extra_q: f64,
+        max_dt: f64,
+        cfg: &DepthConfig,
+    ) {
         if self.initialized && t > self.t {
             let dt = (t - self.t).min(max_dt);
             (self.x, self.p) = self.predicted(dt, cfg);
@@ -107,6 +117,7 @@ impl Depth {
             self.t = t;
         }
         self.accel = accel;
+        self.extra_q = extra_q;
     }
 
     /// Stuck detection on the raw value at `t`: true while the sensor repeats the
@@ -122,6 +133,11 @@ impl Depth {
         let was = self.stuck;
         self.stuck = stuck_time > 0.0 && t - self.same_since >= stuck_time;
         (self.stuck, self.stuck && !was)
+    }
+
+    /// The extra acceleration noise density in use (m^2/s^3).
+    pub(crate) fn extra_q(&self) -> f64 {
+        self.extra_q
     }
 
     /// The vertical acceleration input in use (m/s^2, down).

@@ -47,11 +47,15 @@ pub enum Reason {
     Stuck,
     /// The filter it feeds is not running yet (no attitude: the IMU has not aligned).
     NotReady,
+    /// A fix while the position is not initialized, that no earlier fix agrees with
+    /// yet: the position starts from two consecutive fixes that agree, so that one
+    /// outlier cannot place it.
+    Unconfirmed,
 }
 
 impl Reason {
     /// Every reason, in counter order.
-    pub const ALL: [Reason; 8] = [
+    pub const ALL: [Reason; 9] = [
         Reason::NotFinite,
         Reason::OutOfRange,
         Reason::OutOfOrder,
@@ -60,6 +64,7 @@ impl Reason {
         Reason::Innovation,
         Reason::Stuck,
         Reason::NotReady,
+        Reason::Unconfirmed,
     ];
 }
 
@@ -83,7 +88,7 @@ pub struct KindCounters {
     /// Samples fused (re-acquisitions included).
     pub accepted: u64,
     /// Samples refused, indexed as [`Reason::ALL`].
-    pub refused: [u64; 8],
+    pub refused: [u64; 9],
     /// Re-acquisitions (resets to the measurement), a subset of `accepted`.
     pub reacquired: u64,
     /// DVL samples that reported loss of bottom lock.
@@ -106,6 +111,10 @@ impl KindCounters {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Counters {
     kinds: [KindCounters; 5],
+    /// IMU samples whose accelerometer clipped (a component at `limits.accel_clip`):
+    /// used for the attitude, not for the tilt, and at a noise of
+    /// [`crate::navigator::CLIPPED_ACCEL_NOISE`] for the velocity.
+    pub clipped: u64,
 }
 
 impl Counters {

@@ -16,7 +16,7 @@ fn spikes_are_refused_and_counted() {
     };
     let mut sim = Sim::new(setup);
     let mut nav = Navigator::new(&NavConfig::default()).unwrap();
-    let (mut spikes, mut spikes_accepted, mut good_refused) = (0, 0, 0);
+    let (mut spikes, mut spikes_accepted, mut good_refused, mut unconfirmed) = (0, 0, 0, 0);
     let mut rms = Rms::default();
     while sim.next_time() <= 300.0 {
         let tick = sim.next();
@@ -30,13 +30,15 @@ fn spikes_are_refused_and_counted() {
         }
         if let Some((f, spike)) = &tick.fix {
             let v = nav.handle_fix(f, now);
-            // The very first fix initializes the position: the simulation spikes the
-            // 10th and later ones.
+            // The first fix waits for the second to agree (refused as unconfirmed); the
+            // simulation spikes the 10th and later ones.
             if *spike {
                 spikes += 1;
                 if v != Verdict::Refused(Reason::Innovation) {
                     spikes_accepted += 1;
                 }
+            } else if v == Verdict::Refused(Reason::Unconfirmed) {
+                unconfirmed += 1;
             } else if v != Verdict::Accepted {
                 good_refused += 1;
             }
@@ -54,6 +56,7 @@ fn spikes_are_refused_and_counted() {
         rms.value()
     );
     assert_eq!(spikes, 30);
+    assert_eq!(unconfirmed, 1);
     assert_eq!(spikes_accepted, 0);
     assert!(good_refused <= 2);
     assert_eq!(c.refused_for(Reason::Innovation), spikes + good_refused);
@@ -187,11 +190,11 @@ fn a_genuine_jump_after_a_dropout_is_reacquired() {
     assert!((e.eta[0] - tr.n - 4.0).hypot(e.eta[1] - tr.e + 3.0) < 0.2);
 }
 
-/// The first fix initializes the position without a gate; if it was a 5 m outlier,
-/// the next fix (refused by the gate) re-acquires at once instead of after
-/// `fix_reacquire` refusals: the position is confirmed only by a fix that passes.
+/// The position starts from two consecutive fixes that agree: a 5 m outlier as the
+/// first fix is refused as unconfirmed, and so is the second (it disagrees with the
+/// outlier); the third agrees with the second and the position starts from it.
 #[test]
-fn an_outlier_as_first_fix_is_replaced_by_the_next() {
+fn an_outlier_as_first_fix_never_places_the_position() {
     let mut sim = Sim::new(Setup::default());
     let mut nav = Navigator::new(&NavConfig::default()).unwrap();
     let mut fixes = 0;
@@ -214,12 +217,13 @@ fn an_outlier_as_first_fix_is_replaced_by_the_next() {
             verdicts.push(nav.handle_fix(f, now));
         }
     }
-    assert_eq!(verdicts[0], Verdict::Accepted);
-    assert_eq!(verdicts[1], Verdict::Reacquired);
+    let unconfirmed = Verdict::Refused(Reason::Unconfirmed);
+    assert_eq!(verdicts[..3], [unconfirmed, unconfirmed, Verdict::Accepted]);
     assert!(
-        verdicts[2..].iter().all(|v| *v == Verdict::Accepted),
+        verdicts[3..].iter().all(|v| *v == Verdict::Accepted),
         "{verdicts:?}"
     );
+    assert_eq!(nav.quality(8.0).counters.of(Kind::Fix).reacquired, 0);
     let est = nav.estimate(8.0);
     let truth = sim.truth_at(sim.next_time() - sim.setup.dt);
     let err = (est.eta[0] - truth.n).hypot(est.eta[1] - truth.e);

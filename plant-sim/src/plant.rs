@@ -33,6 +33,8 @@ pub struct Plant {
     thrust: Vector6,
     /// Per-thruster lag factor `exp(-h/T)` for the integration step h (0 for T = 0).
     lag: Vector6,
+    /// Mean earth-frame acceleration over the last `advance` (m/s^2, rad/s^2).
+    mean_accel: Vector4,
 }
 
 impl Plant {
@@ -47,6 +49,7 @@ impl Plant {
             t: 0.0,
             state: scenario.initial,
             thrust: Vector6::zeros(),
+            mean_accel: Vector4::zeros(),
             lag: Vector6::zeros(),
         };
         plant.set_step(scenario.step);
@@ -124,9 +127,22 @@ impl Plant {
         if (h - self.step).abs() > 1e-15 {
             self.set_step(h);
         }
+        let before = self.state.eta_dot();
         for _ in 0..n {
             self.substep(h, &cmd);
         }
+        self.mean_accel = (self.state.eta_dot() - before) / (h * n as f64);
+    }
+
+    /// The mean earth-frame acceleration `eta_ddot` (m/s^2, rad/s^2) over the last
+    /// [`Plant::advance`]: the velocity's change over it, per second. This is what an
+    /// IMU sample stands for (its delta velocity over the sample interval, or its
+    /// anti-alias filter's average), where the acceleration at one instant
+    /// ([`Plant::earth_acceleration`]) can differ a lot from it: at 3 m/s of heave the
+    /// paper vehicle's quadratic damping changes the acceleration by about 1000 m/s^3,
+    /// 2 m/s^2 over half a 4 ms tick.
+    pub fn mean_acceleration(&self) -> Vector4 {
+        self.mean_accel
     }
 
     #[inline]

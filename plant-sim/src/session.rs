@@ -362,7 +362,7 @@ impl Session {
         if let Some(r) = &mut self.sensors {
             let plant = &self.plant;
             r.sample(self.step * self.period_us, plant.state(), || {
-                plant.earth_acceleration(&cmd)
+                plant.mean_acceleration()
             });
         }
         self.latest = Measurement {

@@ -56,8 +56,14 @@ fn run_open_loop(body: &str) -> Run {
             MavMessage::VISION_SPEED_ESTIMATE(v) => r.dvl.push((tick, v)),
             MavMessage::GPS_INPUT(g) => r.fix.push((tick, g)),
             MavMessage::ODOMETRY(o) => {
-                r.truth
-                    .push((*plant.state(), plant.earth_acceleration(&held)));
+                // The session's IMU: the mean acceleration over the tick that ended
+                // here (at the first tick, the acceleration at rest).
+                let accel = if tick == 0 {
+                    plant.earth_acceleration(&held)
+                } else {
+                    plant.mean_acceleration()
+                };
+                r.truth.push((*plant.state(), accel));
                 r.odometry.push(o.time_usec);
                 let u = command(o.time_usec as f64 * 1e-6);
                 c.controls(o.time_usec, u, true);

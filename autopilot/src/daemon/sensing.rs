@@ -98,6 +98,8 @@ pub struct Sensing {
     source: Source,
     /// `[sensing] correct_observer`.
     correct_observer: bool,
+    /// The corrections fused and not taken yet (`correction.rs`).
+    correction: Option<Correction>,
     flying: Flying,
     pending: Option<Pending>,
     /// The navigator was healthy once since start (or the last restart).
@@ -113,6 +115,8 @@ pub struct Sensing {
     wire: [[u64; 6]; 5],
     /// The navigator's counters before its last rebuild.
     past: [KindCounters; 5],
+    /// IMU samples whose accelerometer clipped, of the navigators before this one.
+    past_clipped: u64,
     no_fix: u64,
     seen: [bool; 5],
     /// Vehicle time (s) of each kind's latest refusal, wire or navigator.
@@ -150,6 +154,7 @@ impl Sensing {
             config,
             source: cfg.source,
             correct_observer: cfg.correct_observer,
+            correction: None,
             flying: initial(cfg.source),
             pending: None,
             ready: false,
@@ -159,6 +164,7 @@ impl Sensing {
             time_usec: 0,
             wire: [[0; 6]; 5],
             past: [KindCounters::default(); 5],
+            past_clipped: 0,
             no_fix: 0,
             seen: [false; 5],
             refused_at: [f64::NEG_INFINITY; 5],
@@ -290,35 +296,37 @@ impl Sensing {
             return self.wire_refuse(Kind::Dvl, r);
         }
         let now = self.now_for(s.t);
+        let before = self.navigator.estimate(now);
         let v = self.navigator.handle_dvl(&s, now);
         self.fed = true;
         self.verdict(Kind::Dvl, v);
+        self.fused(&before, now, v);
     }
 
     /// A GPS_INPUT, placed about `origin` (flat earth, `mission::Origin::to_local`).
     /// A fix fused (or re-acquired) corrects the estimate's past back to its time of
-    /// validity; the change of the estimate now is returned, for the observer to take
-    /// as a correction of its own state ([`control::ControlLoop::correct`]).
-    pub fn fix(&mut self, f: &FixInput, origin: Option<Origin>) -> Option<Correction> {
+    /// validity; its change of the estimate now waits in [`Sensing::take_correction`],
+    /// for the observer to take as a correction of its own state.
+    pub fn fix(&mut self, f: &FixInput, origin: Option<Origin>) {
         self.seen[Kind::Fix as usize] = true;
         let g = match f.fix {
             Ok(Some(g)) => g,
             Ok(None) => {
                 self.no_fix += 1;
-                return None;
+                return;
             }
             Err(r) => {
                 self.wire_refuse(Kind::Fix, r);
-                return None;
+                return;
             }
         };
         if let Err(r) = self.check_stamp(FIX, f.time_usec) {
             self.wire_refuse(Kind::Fix, r);
-            return None;
+            return;
         }
         let Some(origin) = origin else {
             self.wire_refuse(Kind::Fix, WireRefusal::NoOrigin);
-            return None;
+            return;
         };
         let (north, east) = origin.to_local(g.lat, g.lon);
         let t_valid = f.time_usec as f64 * 1e-6;
@@ -338,18 +346,15 @@ impl Sensing {
         self.fed = true;
         self.fix_glitch = v == Verdict::Refused(Reason::Innovation);
         self.verdict(Kind::Fix, v);
-        if !matches!(v, Verdict::Accepted | Verdict::Reacquired) {
-            return None;
-        }
-        let after = self.navigator.estimate(now);
-        let c = Correction::between(&before, &after);
+        let Some(c) = self.fused(&before, now, v) else {
+            return;
+        };
         if let Some(gap) = gap {
             let drift = c.d_pos[0].hypot(c.d_pos[1]);
             if let Some(c) = self.watch.fix_back(gap, drift) {
                 self.note(Note::Watch(c));
             }
         }
-        Some(c)
     }
 
     /// Whether a fused fix's correction goes to the observer (`[sensing]
@@ -366,6 +371,7 @@ impl Sensing {
             for k in Kind::ALL {
                 add(&mut self.past[k as usize], q.counters.of(k));
             }
+            self.past_clipped += q.counters.clipped;
             self.navigator = Navigator::new(&self.config).expect("built once already");
             self.fed = false;
         }
@@ -466,9 +472,11 @@ impl Sensing {
         match s.pressure {
             Part::Sample(p) => {
                 self.seen[Kind::Pressure as usize] = true;
+                let before = self.navigator.estimate(t);
                 let v = self.navigator.handle_pressure(&p, t);
                 self.fed = true;
                 self.verdict(Kind::Pressure, v);
+                self.fused(&before, t, v);
             }
             Part::Refused(r) => self.wire_refuse(Kind::Pressure, r),
             Part::Absent => {}

@@ -103,6 +103,7 @@ impl Autopilot {
         self.sensing
             .set_position_threshold(self.settings.failsafe.ekf_threshold);
         let tick = self.sensing.tick(s, now);
+        self.take_correction();
         self.sensing_notes();
         self.navigation_failsafes();
         match tick {
@@ -130,6 +131,7 @@ impl Autopilot {
     pub fn handle_dvl(&mut self, d: &DvlInput, now: Duration) {
         self.now = now;
         self.sensing.dvl(d);
+        self.take_correction();
         self.sensing_notes();
     }
 
@@ -137,13 +139,20 @@ impl Autopilot {
     pub fn handle_fix(&mut self, f: &FixInput, now: Duration) {
         self.now = now;
         let origin = self.missions.origin();
-        let correction = self.sensing.fix(f, origin);
-        if let Some(c) =
-            correction.filter(|_| self.flies_sensor_ticks() && self.sensing.corrects_observer())
+        self.sensing.fix(f, origin);
+        self.take_correction();
+        self.sensing_notes();
+    }
+
+    /// The navigator's fusions since the last call corrected its estimate's past: the
+    /// observer takes their sum as a correction of its state, when the loop flies the
+    /// fused estimate and `[sensing] correct_observer` is on.
+    fn take_correction(&mut self) {
+        let c = self.sensing.take_correction();
+        if let Some(c) = c.filter(|_| self.flies_sensor_ticks() && self.sensing.corrects_observer())
         {
             self.nav.correct(&c.d_pos, &c.d_vel);
         }
-        self.sensing_notes();
     }
 
     /// The sensing side's notes, as STATUSTEXTs.

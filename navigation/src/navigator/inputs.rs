@@ -5,9 +5,10 @@
 
 use nalgebra::Vector3;
 
-use super::{ACCEL_ESTIMATE_AGE, MAX_LINEAR_ACCEL, Navigator};
+use super::{CLIPPED_ACCEL_NOISE, Navigator};
 use crate::config::FixTiming;
 use crate::gate::finite;
+use crate::horizontal::FixGate;
 use crate::quality::{Event, Kind, Reason, Verdict};
 use crate::sample::{Dvl, Fix, Imu, Pressure};
 
@@ -47,12 +48,19 @@ impl Navigator {
         let gyro = Vector3::from(s.gyro);
         let accel = Vector3::from(s.accel);
         let vel = self.horizontal.velocity();
-        // The DVL-derived linear acceleration, while the DVL is recent.
-        let lin = match self.dvl_prev {
-            Some((t, _)) if s.t - t <= ACCEL_ESTIMATE_AGE => self.accel_est,
-            _ => [0.0; 2],
+        let clipped = s.accel.iter().any(|a| a.abs() >= l.accel_clip);
+        if clipped {
+            self.counters.clipped += 1;
+        }
+        // Per-sample variance (sigma dt)^2 as a density over the interval.
+        let clip_q = if clipped {
+            CLIPPED_ACCEL_NOISE * CLIPPED_ACCEL_NOISE * dt
+        } else {
+            0.0
         };
-        let (mag_verdict, aligned_now) = self.ahrs.step(dt, &gyro, &accel, mag.as_ref(), vel, lin);
+        let (mag_verdict, aligned_now) =
+            self.ahrs
+                .step(dt, &gyro, &accel, mag.as_ref(), vel, clipped);
         if let Some(v) = mag_verdict {
             self.record(Kind::Mag, v);
             if v == Verdict::Reacquired {
@@ -76,14 +84,14 @@ impl Navigator {
             (0.0, [0.0; 2])
         };
         self.depth
-            .predict(s.t, a_down, l.imu_max_gap, &self.cfg.depth);
+            .predict(s.t, a_down, clip_q, l.imu_max_gap, &self.cfg.depth);
         if self.horizontal.started() {
             let mid = self.psi_prev + model::wrap_angle(psi - self.psi_prev) / 2.0;
             // The tilt's uncertainty as acceleration noise: g e, correlated over the
             // tilt loop's time constant (white-equivalent density 2 g^2 var tau).
             let g = self.cfg.environment.gravity;
             let tau = 1.0 / self.cfg.ahrs.tilt_kp.max(1.0);
-            let mut qa = 2.0 * g * g * self.ahrs.tilt_var() * tau;
+            let mut qa = 2.0 * g * g * self.ahrs.tilt_var() * tau + clip_q;
             // The DVL silent: the accelerometer's bias integrates into the velocity,
             // b (t - t_dvl), whose variance grows at 2 b^2 (t - t_dvl).
             if let Some(t_dvl) = self.t_dvl {
@@ -121,9 +129,9 @@ impl Navigator {
             return self.record(Kind::Pressure, Verdict::Refused(Reason::Stuck));
         }
         let z = self.cfg.depth_of(s.pascal);
-        let accel = self.depth.accel();
+        let (accel, extra_q) = (self.depth.accel(), self.depth.extra_q());
         self.depth
-            .predict(s.t, accel, self.cfg.limits.imu_max_gap, &d);
+            .predict(s.t, accel, extra_q, self.cfg.limits.imu_max_gap, &d);
         let (v, nu) = self.depth.update(z, &d);
         match v {
             Verdict::Accepted => self.t_pressure = Some(s.t),
@@ -152,6 +160,7 @@ impl Navigator {
         }
         let Some(v) = s.vel_body else {
             self.last_t[Kind::Dvl as usize] = s.t;
+            self.ahrs.velocity(s.t, None);
             return self.record(Kind::Dvl, Verdict::Lost);
         };
         if !self.horizontal.started() {
@@ -162,10 +171,9 @@ impl Navigator {
         let (_, _, psi) = self.ahrs.euler();
         let (sn, cs) = psi.sin_cos();
         let z = [cs * ve.x + sn * ve.y, -sn * ve.x + cs * ve.y];
-        // Every locked sample, accepted or not: the gate judges the filter's state,
-        // not the DVL, and a filter whose attitude took an acceleration for a tilt is
-        // what this estimate repairs.
-        self.estimate_accel(s.t, z);
+        // Every locked sample, accepted or not: the gate judges the horizontal filter's
+        // state, not the DVL, and a tilt error is what makes that state drift.
+        self.ahrs.velocity(s.t, Some(&Vector3::from(v)));
         let o = self.horizontal.dvl(
             z,
             h.dvl_sigma * h.dvl_sigma,
@@ -183,27 +191,6 @@ impl Navigator {
             });
         }
         self.record(Kind::Dvl, o.verdict)
-    }
-
-    /// The heading-frame linear acceleration `[u_dot, v_dot]` for the attitude filter's
-    /// tilt correction: the difference of consecutive DVL velocities `z` (heading
-    /// frame, at `t`), each component at most `MAX_LINEAR_ACCEL`, low-passed with
-    /// `ahrs.linear_accel_tau`.
-    fn estimate_accel(&mut self, t: f64, z: [f64; 2]) {
-        let tau = self.cfg.ahrs.linear_accel_tau;
-        if let Some((t0, z0)) = self.dvl_prev {
-            let dt = t - t0;
-            if tau > 0.0 && dt > 0.0 && dt <= ACCEL_ESTIMATE_AGE {
-                let alpha = dt / (tau + dt);
-                for i in 0..2 {
-                    let d = ((z[i] - z0[i]) / dt).clamp(-MAX_LINEAR_ACCEL, MAX_LINEAR_ACCEL);
-                    self.accel_est[i] += alpha * (d - self.accel_est[i]);
-                }
-            } else {
-                self.accel_est = [0.0; 2];
-            }
-        }
-        self.dvl_prev = Some((t, z));
     }
 
     /// One position fix, fused at its time of validity (or at arrival, if so
@@ -231,38 +218,38 @@ impl Navigator {
             FixTiming::AtValidity => s.t_valid,
             FixTiming::AtArrival => self.t_imu.unwrap_or(s.t_valid).max(s.t_valid),
         };
-        // The first fix initializes the position: no gate.
-        let chi2 = if self.position_initialized {
-            h.fix_gate_chi2
-        } else {
-            f64::INFINITY
-        };
+        // Until the position is initialized every fix waits for the next one to agree
+        // with it (the re-acquisition rule with a run of two): the position starts
+        // from the second, and one outlier cannot place it.
+        let confirm = !self.position_initialized;
+        let reacquire = if confirm { 2 } else { h.fix_reacquire };
         let (_, _, psi) = self.ahrs.euler();
         let var = s.sigma * s.sigma;
-        let reacquire = if self.position_confirmed {
-            h.fix_reacquire
-        } else {
-            1
+        let gate = FixGate {
+            chi2: h.fix_gate_chi2,
+            reacquire,
+            confirm,
         };
-        let o = match self
-            .horizontal
-            .fix(t, [s.north, s.east], var, psi, chi2, reacquire)
-        {
+        let o = match self.horizontal.fix(t, [s.north, s.east], var, psi, gate) {
             Ok(o) => o,
             Err(r) => return self.record(Kind::Fix, Verdict::Refused(r)),
         };
         self.innovations.fix = Some(o.nis);
-        if matches!(o.verdict, Verdict::Accepted | Verdict::Reacquired) {
+        // The fix that initializes the position is fused, not re-acquired.
+        let verdict = match o.verdict {
+            Verdict::Reacquired if confirm => Verdict::Accepted,
+            v => v,
+        };
+        if verdict == Verdict::Accepted || verdict == Verdict::Reacquired {
             self.t_fix = Some(s.t_valid);
-            self.position_confirmed |= self.position_initialized && o.verdict == Verdict::Accepted;
             self.position_initialized = true;
         }
-        if o.verdict == Verdict::Reacquired {
+        if verdict == Verdict::Reacquired {
             self.push_event(Event::Reacquired {
                 kind: Kind::Fix,
                 jump: o.nu,
             });
         }
-        self.record(Kind::Fix, o.verdict)
+        self.record(Kind::Fix, verdict)
     }
 }

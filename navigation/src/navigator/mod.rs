@@ -20,13 +20,11 @@ use crate::quality::{Counters, Event, Innovations, Kind, Quality, Reason, Verdic
 /// Largest |time| accepted (s): about 31 years of seconds.
 pub const MAX_TIME: f64 = 1e9;
 
-/// The DVL-derived acceleration is used while the last DVL velocity is at most this
-/// old (s), and differences of DVL velocities further apart are not taken.
-const ACCEL_ESTIMATE_AGE: f64 = 1.0;
-
-/// Largest DVL-derived acceleration per axis (m/s^2): bounds what one bad DVL sample
-/// can do to the tilt.
-const MAX_LINEAR_ACCEL: f64 = 2.0;
+/// The accelerometer's noise (m/s^2, 1 sigma per sample) while it is clipped: PX4
+/// EKF2's `BADACC_BIAS_PNOISE`, the noise its covariance prediction takes for an
+/// accelerometer that clips. A clipped reading still points the right way and is
+/// used; this says how little it is worth.
+pub const CLIPPED_ACCEL_NOISE: f64 = 4.9;
 
 /// Events kept until polled; older ones are dropped (and counted) past this.
 const EVENT_CAPACITY: usize = 32;
@@ -50,15 +48,9 @@ pub struct Navigator {
     t_dvl: Option<f64>,
     /// Time of validity of the last accepted fix.
     t_fix: Option<f64>,
+    /// Two consecutive fixes agreed and the position started from them.
     position_initialized: bool,
-    /// A fix after the initializing one passed the gate: until then a refused fix
-    /// re-acquires at once (the first fix may have been an outlier).
-    position_confirmed: bool,
     innovations: Innovations,
-    /// Last locked DVL velocity (time, heading frame) and the low-passed linear
-    /// acceleration derived from the DVL (heading frame, m/s^2).
-    dvl_prev: Option<(f64, [f64; 2])>,
-    accel_est: [f64; 2],
 }
 
 impl Navigator {
@@ -92,10 +84,7 @@ impl Navigator {
             t_dvl: None,
             t_fix: None,
             position_initialized: false,
-            position_confirmed: false,
             innovations: Innovations::default(),
-            dvl_prev: None,
-            accel_est: [0.0; 2],
         })
     }
 

@@ -36,11 +36,13 @@ pub struct Estimate {
 }
 
 impl Estimate {
-    /// How the horizontal estimate moved from `self` to `later` (the same instant
-    /// before and after a fix, say): `([dn, de, 0, 0], [dn_dot, de_dot, 0, 0])` (m,
-    /// m/s), the shape `control::ControlLoop::correct` takes.
-    pub fn horizontal_change(&self, later: &Estimate) -> (Vector4, Vector4) {
-        let d = |a: &Vector4, b: &Vector4| Vector4::new(b[0] - a[0], b[1] - a[1], 0.0, 0.0);
+    /// How the estimate moved from `self` to `later` (the same instant before and
+    /// after a fix, a DVL velocity or a pressure was fused, say): `([dn, de, dz, 0],
+    /// [dn_dot, de_dot, dz_dot, 0])` (m, m/s), the shape `control::ControlLoop::correct`
+    /// takes. The heading is left out: the attitude filter corrects it through its
+    /// rates, never by a step at a fusion.
+    pub fn change(&self, later: &Estimate) -> (Vector4, Vector4) {
+        let d = |a: &Vector4, b: &Vector4| Vector4::new(b[0] - a[0], b[1] - a[1], b[2] - a[2], 0.0);
         (d(&self.eta, &later.eta), d(&self.eta_dot, &later.eta_dot))
     }
 }

@@ -112,7 +112,11 @@ macro_rules! sensor_table {
 
 sensor_table! {
     /// `[sensors.accel]`: the accelerometer (m/s^2, body FRD).
-    AccelConfig {}
+    AccelConfig {
+        /// Full-scale range per axis (m/s^2): a reading beyond it reads the range, as a
+        /// MEMS accelerometer clips. Default 16 g ([`ACCEL_RANGE`]).
+        range: f64,
+    }
 }
 
 sensor_table! {
@@ -229,6 +233,11 @@ pub struct Defaults {
     /// Largest sigma, bias and outlier allowed.
     pub max: f64,
 }
+
+/// The accelerometer's default full-scale range (m/s^2): 16 g, the largest range of
+/// the MEMS IMUs autopilots carry (ICM-20602, ICM-42688-P, BMI088's accelerometer is
+/// 24 g).
+pub const ACCEL_RANGE: f64 = 16.0 * STANDARD_GRAVITY;
 
 /// Defaults of the accelerometer (m/s^2).
 pub const ACCEL: Defaults = Defaults {
@@ -383,6 +392,7 @@ impl SensorsConfig {
         }
         if let Some(a) = &self.accel {
             a.common().check("sensors.accel", &ACCEL, tick, p);
+            opt_range(p, "sensors.accel.range", a.range, 1.0, 2000.0);
         }
         if let Some(g) = &self.gyro {
             g.common().check("sensors.gyro", &GYRO, tick, p);

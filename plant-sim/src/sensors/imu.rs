@@ -91,6 +91,8 @@ pub struct Truth {
 pub struct Hil {
     gravity: f64,
     field: [f64; 3],
+    /// The accelerometer's full-scale range per axis (m/s^2).
+    accel_range: f64,
     accel: Option<Channel<3>>,
     gyro: Option<Channel<3>>,
     mag: Option<Channel<3>>,
@@ -130,6 +132,11 @@ impl Hil {
         let hil = Hil {
             gravity,
             field,
+            accel_range: cfg
+                .accel
+                .as_ref()
+                .and_then(|a| a.range)
+                .unwrap_or(config::ACCEL_RANGE),
             accel: cfg
                 .accel
                 .as_ref()
@@ -163,7 +170,8 @@ impl Hil {
                 .filter(|s| !s.dropped)
         };
         if let Some(s) = deliver(&mut self.accel, &|| specific_force(psi, a, g)) {
-            (h.accel, h.updated[0]) = (s.value, true);
+            let r = self.accel_range;
+            (h.accel, h.updated[0]) = (s.value.map(|v| v.clamp(-r, r)), true);
         }
         if let Some(s) = deliver(&mut self.gyro, &|| body_rates(truth.nu[3])) {
             (h.gyro, h.updated[1]) = (s.value, true);

@@ -46,8 +46,11 @@ pub struct Chain {
     nav: Navigator,
     origin: [f64; 2],
     spike: Option<Spike>,
+    /// Depth of the run's origin below the surface (m): the sensors see the truth this
+    /// much deeper, and the estimate is returned about the origin.
+    datum: f64,
     stats: ChainStats,
-    /// What the fixes fused since the last `take_correction` changed (m, m/s).
+    /// What the fusions since the last `take_correction` changed (m, m/s).
     correction: Option<(Vector4, Vector4)>,
 }
 
@@ -76,6 +79,7 @@ impl Chain {
             nav: Navigator::new(nav).expect("a valid navigation configuration"),
             origin: origin_of(cfg),
             spike: None,
+            datum: 0.0,
             stats: ChainStats::default(),
             correction: None,
         }
@@ -87,17 +91,31 @@ impl Chain {
         self
     }
 
+    /// Places the run's origin `depth` (m) below the surface. Eq (34)'s depth reference
+    /// spans [-3, 2.1] m about the origin: with the origin at the surface half of the
+    /// trajectory is in the air, where a pressure sensor reads the atmosphere. The plant
+    /// of the paper's scenarios has no surface (nothing in it depends on depth), so
+    /// moving the origin down changes nothing but what the pressure sensor sees.
+    pub fn with_datum(mut self, depth: f64) -> Chain {
+        self.datum = depth;
+        self
+    }
+
     /// The tick at `t_us`: the plant in `state`, `accel` its earth-frame acceleration
     /// under the thrust held over the period that ends here. Samples the suite, feeds
     /// the navigator every reading due and returns the estimate at the tick.
     pub fn tick(&mut self, t_us: u64, state: &State, accel: impl FnOnce() -> Vector4) -> Estimate {
         let now = t_us as f64 * 1e-6;
-        self.rig.sample(t_us, state, accel);
+        let mut sensed = *state;
+        sensed.eta[2] += self.datum;
+        self.rig.sample(t_us, &sensed, accel);
         self.rig.release(true);
         while let Some(r) = self.rig.poll() {
             self.feed(r, now);
         }
-        self.nav.estimate(now)
+        let mut e = self.nav.estimate(now);
+        e.eta[2] -= self.datum;
+        e
     }
 
     fn feed(&mut self, r: Reading, now: f64) {
@@ -111,10 +129,12 @@ impl Chain {
                     t: d.time_usec as f64 * 1e-6,
                     vel_body: d.locked.then_some(d.velocity),
                 };
+                let before = self.nav.estimate(now);
                 let v = self.nav.handle_dvl(&sample, now);
                 if matches!(v, Verdict::Refused(_)) && d.locked {
                     s.dvl_refused += 1;
                 }
+                self.fused(&before, now, v);
             }
             Reading::Fix(f) => {
                 if !f.valid {
@@ -136,14 +156,7 @@ impl Chain {
                 let before = self.nav.estimate(now);
                 let v = self.nav.handle_fix(&fix, now);
                 counted(v, &mut s.fixes_refused, &mut s.reacquired);
-                if matches!(v, Verdict::Accepted | Verdict::Reacquired) {
-                    let (p, v) = before.horizontal_change(&self.nav.estimate(now));
-                    let (dp, dv) = self
-                        .correction
-                        .get_or_insert((Vector4::zeros(), Vector4::zeros()));
-                    *dp += p;
-                    *dv += v;
-                }
+                self.fused(&before, now, v);
             }
             Reading::Hil(h) => {
                 let t = h.time_usec as f64 * 1e-6;
@@ -159,17 +172,33 @@ impl Chain {
                         t,
                         pascal: h.pressure_pa,
                     };
+                    let before = self.nav.estimate(now);
                     let v = self.nav.handle_pressure(&p, now);
                     if matches!(v, Verdict::Refused(_)) {
-                        s.pressure_refused += 1;
+                        self.stats.pressure_refused += 1;
                     }
+                    self.fused(&before, now, v);
                 }
             }
         }
     }
 
-    /// How the fixes fused since the last call changed the estimate (position and
-    /// rate, north and east; as the daemon's `sensing::Correction`), for the observer.
+    /// After a sample's verdict `v` at `now`: when it was fused, its change of the
+    /// estimate since `before` is added to the corrections not taken yet.
+    fn fused(&mut self, before: &Estimate, now: f64, v: Verdict) {
+        if matches!(v, Verdict::Accepted | Verdict::Reacquired) {
+            let (p, v) = before.change(&self.nav.estimate(now));
+            let (dp, dv) = self
+                .correction
+                .get_or_insert((Vector4::zeros(), Vector4::zeros()));
+            *dp += p;
+            *dv += v;
+        }
+    }
+
+    /// How the fixes, DVL velocities and pressures fused since the last call changed
+    /// the estimate (position and rate, north, east and depth; as the daemon's
+    /// `sensing::Correction`), for the loop's observers.
     pub fn take_correction(&mut self) -> Option<(Vector4, Vector4)> {
         self.correction.take()
     }

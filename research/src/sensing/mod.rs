@@ -19,4 +19,4 @@ pub mod run;
 pub mod studies;
 
 pub use chain::{Chain, ChainStats, Spike};
-pub use run::{Figures, Sensing, Setup, run};
+pub use run::{Figures, Sensing, Settle, Setup, run};

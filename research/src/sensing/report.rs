@@ -91,15 +91,20 @@ pub fn station(md: &mut String, jobs: &[Job], figs: &[Figures]) {
         (Feed::Ideal, "FADSC+FAESO"),
         (realistic, "FADSC+FAESO"),
         (realistic, super::studies::CV_STATION),
+        (realistic, super::studies::TILT_STATION),
     ] {
         let p = select(jobs, figs, |j| j.feed == feed && j.label == label);
         if p.is_empty() {
             continue;
         }
-        let name = if label == super::studies::CV_STATION {
-            format!("{}, constant-velocity navigator", feed_name(feed))
-        } else {
-            feed_name(feed)
+        let name = match label {
+            super::studies::CV_STATION => {
+                format!("{}, constant-velocity navigator", feed_name(feed))
+            }
+            super::studies::TILT_STATION => {
+                format!("{}, tilt from each accelerometer sample", feed_name(feed))
+            }
+            _ => feed_name(feed),
         };
         let h = col(&p, |f| f.horizontal_rms);
         let m = col(&p, |f| f.horizontal_max);
@@ -143,7 +148,20 @@ pub fn station(md: &mut String, jobs: &[Job], figs: &[Figures]) {
                     format!("{} <= {}: {ok}", names[i], TARGETS[i])
                 })
                 .collect();
-            targets = format!("\nTargets on the worst seed: {}.\n", verdict.join("; "));
+            let seeds: Vec<String> = p
+                .iter()
+                .map(|(j, f)| {
+                    format!(
+                        "{}: {:.3} / {:.3}",
+                        j.seed, f.horizontal_rms, f.horizontal_max
+                    )
+                })
+                .collect();
+            targets = format!(
+                "\nTargets on the worst seed: {}.\n\nPer seed, horizontal RMS / max (m): {}.\n",
+                verdict.join("; "),
+                seeds.join(", ")
+            );
         }
     }
     md.push_str(&targets);
@@ -330,6 +348,7 @@ pub fn json(study: &str, jobs: &[Job], figs: &[Figures]) -> Vec<serde_json::Valu
                 "feed_heading_rms_deg": f.feed_heading_rms_deg,
                 "nav_sigma_mean": f.nav_sigma_mean,
                 "saturated_steps": f.saturated_steps,
+                "settle_s": f.settle_s,
                 "declarations": f.diagnoses.len(),
                 "false_alarms": det.map(|d| d.false_alarms),
                 "delay": det.and_then(|d| d.delay),

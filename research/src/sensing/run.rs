@@ -53,6 +53,20 @@ pub struct Setup {
     /// of its state (`ControlLoop::correct`, as the daemon does); `false`: it reaches
     /// the observer as a step of the measurement.
     pub correct_observer: bool,
+    /// Depth of the scenario's origin below the surface (m; realistic sensing only):
+    /// [`Chain::with_datum`].
+    pub depth_datum: f64,
+    /// What the vehicle does until the navigator is ready (realistic sensing only).
+    pub settle: Settle,
+}
+
+/// What the vehicle does before it is flown, until the navigator is ready.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Settle {
+    /// Held at rest at its initial state (the paper's initial condition).
+    Hold,
+    /// Adrift with no thrust, the plant running (its disturbance acting).
+    Drift,
 }
 
 /// The figures of one run, from ground truth.
@@ -90,9 +104,18 @@ pub struct Figures {
     pub diagnoses: Vec<Diagnosis>,
     /// What the sensing chain counted (realistic).
     pub chain: ChainStats,
+    /// How long the vehicle was held at rest before the run for the navigator to be
+    /// ready (s; realistic sensing).
+    pub settle_s: f64,
 }
 
-/// Runs `s` tracking `reference`.
+/// Longest the vehicle is held at rest for the navigator to be ready (s).
+pub const MAX_SETTLE: f64 = 60.0;
+
+/// Runs `s` tracking `reference`. Under realistic sensing the vehicle is not flown
+/// until the navigator reports attitude, depth, velocity and position good (at most
+/// [`MAX_SETTLE`]; [`Settle`]), as a vehicle is armed only once its navigation is
+/// ready; the run's time starts then.
 pub fn run(s: &Setup, reference: &dyn ReferenceSource) -> Figures {
     let sc = &s.scenario;
     let mut plant = Plant::new(sc);
@@ -102,7 +125,7 @@ pub fn run(s: &Setup, reference: &dyn ReferenceSource) -> Figures {
     let mut chain = match &s.sensing {
         Sensing::Ideal => None,
         Sensing::Realistic { sensors, nav } => {
-            let c = Chain::new(sensors, nav, tick_us, s.seed);
+            let c = Chain::new(sensors, nav, tick_us, s.seed).with_datum(s.depth_datum);
             Some(match s.spike {
                 Some(sp) => c.with_spike(sp),
                 None => c,
@@ -128,6 +151,43 @@ pub fn run(s: &Setup, reference: &dyn ReferenceSource) -> Figures {
     let (mut bw, mut inn2) = (0.0, 0.0);
     let mut counted = 0usize;
     let mut cmd = Vector6::zeros();
+    // Until the navigator is ready the vehicle is not flown, as a vehicle is armed only
+    // then: held at its start (the paper's initial condition) or drifting with no
+    // thrust (the station: as the daemon's vehicle drifts in the current until armed).
+    // No correction reaches the loop meanwhile.
+    let settle_ticks = match chain.as_mut() {
+        None => 0,
+        Some(c) => {
+            let max = (MAX_SETTLE / h).round() as u64;
+            let mut k = 0;
+            while k < max {
+                let (state, accel) = match s.settle {
+                    Settle::Hold => (
+                        model::State {
+                            nu: Vector4::zeros(),
+                            ..*plant.state()
+                        },
+                        Vector4::zeros(),
+                    ),
+                    Settle::Drift => {
+                        if k > 0 {
+                            plant.advance(h, &Vector6::zeros());
+                        }
+                        (*plant.state(), plant.mean_acceleration())
+                    }
+                };
+                let e = c.tick(k * tick_us, &state, || accel);
+                k += 1;
+                let ok = e.health;
+                if ok.attitude_ok && ok.depth_ok && ok.position_ok && ok.velocity_ok {
+                    break;
+                }
+            }
+            let _ = c.take_correction();
+            k
+        }
+    };
+    f.settle_s = settle_ticks as f64 * h;
     for k in 0..n {
         let t = k as f64 * h;
         let truth = *plant.state();
@@ -135,7 +195,15 @@ pub fn run(s: &Setup, reference: &dyn ReferenceSource) -> Figures {
             None => ideal.measure(&truth.eta),
             Some(c) => {
                 let p = &plant;
-                let e = c.tick(k as u64 * tick_us, &truth, || p.earth_acceleration(&cmd));
+                // The IMU's sample stands for the tick that ended here, as plant-sim's
+                // session has it: the mean acceleration over it (at rest at the first).
+                let e = c.tick((settle_ticks + k as u64) * tick_us, &truth, || {
+                    if k == 0 {
+                        p.earth_acceleration(&cmd)
+                    } else {
+                        p.mean_acceleration()
+                    }
+                });
                 if let Some((d_pos, d_vel)) = c.take_correction() {
                     if s.correct_observer {
                         lp.correct(&d_pos, &d_vel);

@@ -29,6 +29,11 @@ pub const LOSSES: [f64; 3] = [0.5, 0.75, 1.0];
 /// Disturbance scale of the fault study's paper-frame cases (eq 32).
 pub const FAULT_SCALE: f64 = 200.0;
 
+/// Depth of the paper scenarios' origin below the surface under realistic sensing (m):
+/// eq (34)'s depth reference spans [-3, 2.1] m about it, so the whole trajectory is at
+/// least 2 m under water ([`super::Chain::with_datum`]).
+pub const PAPER_DATUM: f64 = 5.0;
+
 /// What the studies run on.
 #[derive(Debug, Clone)]
 pub struct Inputs {
@@ -143,17 +148,14 @@ impl Inputs {
         duration: f64,
     ) -> Setup {
         let mut sc = scenario.clone();
+        let paper = sc.name.starts_with("paper");
         let sensing = match feed {
             Feed::Ideal => Sensing::Ideal,
             Feed::Realistic(sigma) => {
                 sc.sensor_period = self.station.sensor_period;
                 Sensing::Realistic {
                     sensors: Box::new(self.suite_at(sigma)),
-                    nav: Box::new(if sc.name.starts_with("paper") {
-                        self.nav_paper
-                    } else {
-                        self.nav
-                    }),
+                    nav: Box::new(if paper { self.nav_paper } else { self.nav }),
                 }
             }
         };
@@ -167,6 +169,12 @@ impl Inputs {
             measure_from: 10.0,
             spike: None,
             correct_observer: self.correct_observer,
+            depth_datum: if paper { PAPER_DATUM } else { 0.0 },
+            settle: if paper {
+                super::Settle::Hold
+            } else {
+                super::Settle::Drift
+            },
         }
     }
 }
@@ -188,21 +196,28 @@ pub fn run_jobs(jobs: &[Job], threads: usize, label: &str) -> Vec<Figures> {
 
 /// Row label of the constant-velocity ablation (station keeping).
 pub const CV_STATION: &str = "FADSC+FAESO, constant velocity";
+/// Row label of the per-sample tilt ablation (station keeping): `ahrs.velocity_aided`
+/// off.
+pub const TILT_STATION: &str = "FADSC+FAESO, per-sample tilt";
 /// Row label of the constant-velocity ablation (Section 5.1).
 pub const CV_OBSERVER: &str = "FAESO, constant velocity";
 
 /// Station keeping in the current, FADSC+FAESO (the daemon's scheme, the paper's
 /// range, as the daemon flies it), ideal and realistic at 0.2 m, every seed; and the
-/// constant-velocity navigator's ablation (label [`CV_STATION`]).
+/// ablations of the constant-velocity navigator (label [`CV_STATION`]) and of the
+/// per-sample tilt correction (label [`TILT_STATION`]).
 pub fn station_jobs(inp: &Inputs, plan: &Plan) -> Result<Vec<Job>, crate::Error> {
     let spec = inp.paper.controller("FADSC+FAESO")?;
     let mut jobs = Vec::new();
     let cv = ablation(inp);
+    let mut tilt = inp.clone();
+    tilt.nav.ahrs.velocity_aided = false;
     let realistic = Feed::Realistic(SHIPPED_SIGMA);
     for (label, feed, inp) in [
         ("FADSC+FAESO", Feed::Ideal, inp),
         ("FADSC+FAESO", realistic, inp),
         (CV_STATION, realistic, &cv),
+        (TILT_STATION, realistic, &tilt),
     ] {
         for &seed in &plan.seeds {
             let mut setup = inp.setup(

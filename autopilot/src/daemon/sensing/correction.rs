@@ -1,20 +1,50 @@
-//! What a fused fix changed in the estimate, for the observer.
+//! What a fusion changed in the estimate, for the observer: each fix, DVL velocity and
+//! pressure the navigator fuses moves its estimate now by a step that is a correction
+//! of the estimate's past, not motion of the vehicle.
 
 use model::Vector4;
+use navigation::{Estimate, Verdict};
 
-/// How a fused fix changed the estimate now: horizontal position (m) and its rate
-/// (m/s), earth frame; depth and heading entries are 0 (a fix measures neither).
+use super::Sensing;
+
+/// How fusions changed the estimate now: position (m) and its rate (m/s), earth frame,
+/// north, east and depth; the heading entries are 0.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Correction {
-    /// Position change `[n, e, 0, 0]` (m).
+    /// Position change `[n, e, z, 0]` (m).
     pub d_pos: Vector4,
-    /// Velocity change `[n_dot, e_dot, 0, 0]` (m/s).
+    /// Velocity change `[n_dot, e_dot, z_dot, 0]` (m/s).
     pub d_vel: Vector4,
 }
 
 impl Correction {
-    pub(super) fn between(before: &navigation::Estimate, after: &navigation::Estimate) -> Self {
-        let (d_pos, d_vel) = before.horizontal_change(after);
+    fn between(before: &Estimate, after: &Estimate) -> Self {
+        let (d_pos, d_vel) = before.change(after);
         Correction { d_pos, d_vel }
+    }
+}
+
+impl Sensing {
+    /// After a sample's verdict `v` at `now`: when it was fused, its change of the
+    /// estimate since `before`, added to the corrections the loop has not taken.
+    pub(super) fn fused(&mut self, before: &Estimate, now: f64, v: Verdict) -> Option<Correction> {
+        if !matches!(v, Verdict::Accepted | Verdict::Reacquired) {
+            return None;
+        }
+        let c = Correction::between(before, &self.navigator.estimate(now));
+        self.correction = Some(match self.correction {
+            Some(p) => Correction {
+                d_pos: p.d_pos + c.d_pos,
+                d_vel: p.d_vel + c.d_vel,
+            },
+            None => c,
+        });
+        Some(c)
+    }
+
+    /// The corrections fused since the last call (their sum), for
+    /// [`control::ControlLoop::correct`] before the next tick is flown.
+    pub fn take_correction(&mut self) -> Option<Correction> {
+        self.correction.take()
     }
 }

@@ -106,6 +106,8 @@ pub struct SensingReport {
     pub odometry_not_flown: u64,
     /// Per kind: imu, mag, pressure, dvl, fix.
     pub kinds: Vec<(&'static str, KindReport)>,
+    /// IMU samples whose accelerometer clipped (used for the attitude only).
+    pub accel_clipped: u64,
     /// The episodes once flown: dead reckoning, DVL, position and depth lost.
     pub failsafes: WatchReport,
 }
@@ -206,6 +208,7 @@ impl Sensing {
             ticks_held: self.ticks_held,
             odometry_not_flown: self.odometry_not_flown,
             kinds,
+            accel_clipped: self.past_clipped + q.counters.clipped,
             failsafes: self.watch.report(),
         }
     }
@@ -221,5 +224,6 @@ fn reason_name(r: Reason) -> &'static str {
         Reason::Innovation => "innovation",
         Reason::Stuck => "stuck",
         Reason::NotReady => "not_ready",
+        Reason::Unconfirmed => "unconfirmed",
     }
 }
