@@ -1,7 +1,9 @@
 //! One step of the control loop (`control::ControlLoop`) flying FADSC+FAESO on four
 //! channels: fuzzy bandwidth and rho, observer update with the nominal model f(x_hat),
 //! control law, thruster allocation; with the fault detector too; and one test of the
-//! detector alone. Target (issue 2): median <= 1 us for the step without the detector.
+//! detector alone; FADSC+RFAESO, the rate-extended observer (issue 13's target: at
+//! most 1.5 times FADSC+FAESO's step). Target (issue 2): median <= 1 us for the step
+//! without the detector.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -9,7 +11,7 @@ use std::path::PathBuf;
 use control::alloc::{Allocator, Mode};
 use control::control_loop::{Detection, Manual};
 use control::fdi::{Detector, FdiConfig};
-use control::{ControlLoop, ControllersFile};
+use control::{ControlLoop, Controller, ControllersFile};
 use criterion::{Criterion, criterion_group, criterion_main};
 use guidance::{PaperTrajectory, ReferenceSource};
 use model::{FrameConfig, Vector4, VehicleConfig, load_toml};
@@ -35,8 +37,19 @@ fn bench(c: &mut Criterion) {
             .unwrap()
             .validate()
             .unwrap();
-        for name in ["FADSC+FAESO", "ASTSMC"] {
-            let spec = specs.iter().find(|s| s.name == name).unwrap();
+        // FADSC+RFAESO: the paper's scheme with the rate-extended observer (a fourth
+        // state, `observer_rate`), issue 13's candidate (research/candidates).
+        let mut rfaeso = specs
+            .iter()
+            .find(|s| s.name == "FADSC+FAESO")
+            .unwrap()
+            .clone();
+        rfaeso.observer_rate = true;
+        rfaeso.name = "FADSC+RFAESO".into();
+        let mut all = specs.clone();
+        all.push(rfaeso);
+        for name in ["FADSC+FAESO", "FADSC+RFAESO", "ASTSMC"] {
+            let spec = all.iter().find(|s| s.name == name).unwrap();
             // No detector: observer, law and allocation.
             let mut lp = ControlLoop::new(spec, vehicle, &frame, None);
             let manual = Manual::default();
@@ -45,11 +58,32 @@ fn bench(c: &mut Criterion) {
             let mut k = 0u64;
             lp.step(0.0, &Vector4::zeros(), &traj.sample(0.0), h, &manual)
                 .unwrap();
+            if frame_name == "paper" && name != "ASTSMC" {
+                // Observer and law alone: no iteration, so the cost does not depend on
+                // the values (the synthetic pose below does not answer the thrust, and
+                // a saturated allocation iterates).
+                let mut ctl = Controller::new(spec, vehicle);
+                let mut k = 0u64;
+                group.bench_function(format!("{name}: observer and law"), |b| {
+                    b.iter(|| {
+                        k += 1;
+                        let t = (k % 100_000) as f64 * h;
+                        let r = traj.sample(t);
+                        let y = r.pos * 0.98 + Vector4::repeat(1e-3);
+                        let out = ctl.step(black_box(&y), black_box(&r), h).unwrap();
+                        black_box(out.force)
+                    })
+                });
+            }
             group.bench_function(format!("{name} + allocation ({frame_name} frame)"), |b| {
                 b.iter(|| {
                     k += 1;
                     let t = (k % 100_000) as f64 * h;
                     let r = traj.sample(t);
+                    // The pose does not answer the thrust: how far the observer winds
+                    // the command into saturation (where the allocation iterates)
+                    // depends on the scheme, so schemes are compared on the observer
+                    // and law alone (above).
                     let y = r.pos * 0.98 + Vector4::repeat(1e-3);
                     let step = lp
                         .step(t, black_box(&y), black_box(&r), h, &manual)
