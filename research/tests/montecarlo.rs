@@ -166,3 +166,43 @@ fn a_default_not_in_the_file_is_refused() {
     let e = o.check().unwrap_err().to_string();
     assert!(e.contains("NOPE"), "{e}");
 }
+
+#[test]
+fn candidates_run_beside_the_baselines_and_a_duplicate_name_is_refused() {
+    let candidates = Path::new(env!("CARGO_MANIFEST_DIR")).join("candidates/rate-observer.toml");
+    let out = dir("also");
+    let r = std::process::Command::new(env!("CARGO_BIN_EXE_campaign"))
+        .args([
+            "run",
+            "--cases",
+            "2",
+            "--duration",
+            "2",
+            "--threads",
+            "1",
+            "--out",
+        ])
+        .arg(&out)
+        .arg("--also")
+        .arg(&candidates)
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    for name in ["| FADSC+FAESO |", "| FADSC+RFAESO |", "| FADSC+RLESO25 |"] {
+        assert!(summary.contains(name), "{name}: {summary}");
+    }
+    // The same file twice: every name of the second is already there.
+    let r = std::process::Command::new(env!("CARGO_BIN_EXE_campaign"))
+        .args(["run", "--cases", "2", "--out"])
+        .arg(dir("also-twice"))
+        .arg("--also")
+        .arg(&candidates)
+        .arg("--also")
+        .arg(&candidates)
+        .output()
+        .unwrap();
+    assert!(!r.status.success());
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("is already in the controllers file"), "{err}");
+}

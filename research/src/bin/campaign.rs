@@ -45,6 +45,10 @@ enum Command {
         /// scheme in it runs.
         #[arg(long)]
         controllers: Option<PathBuf>,
+        /// Another controllers file whose schemes run too, after those (repeatable;
+        /// e.g. research/candidates/rate-observer.toml); a name twice is refused.
+        #[arg(long)]
+        also: Vec<PathBuf>,
         /// The scheme whose wins are counted (default: the daemon's, the
         /// `[vehicle] controller` of config/autopilot.toml).
         #[arg(long)]
@@ -93,10 +97,14 @@ fn real_main(cli: Cli) -> Result<()> {
             shard,
             threads,
             controllers,
+            also,
             default,
             duration,
         } => {
-            let schemes = run::schemes(controllers.as_deref())?;
+            let mut schemes = run::schemes(controllers.as_deref())?;
+            for path in &also {
+                research::paper::inputs::extend_controllers(&mut schemes, path)?;
+            }
             let opts = Options {
                 cases,
                 seed,

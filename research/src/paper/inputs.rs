@@ -56,20 +56,7 @@ impl Inputs {
     /// Adds the schemes of another controllers file (read from disk), e.g. candidates
     /// run beside the paper's; a name already present is refused.
     pub fn add_controllers(&mut self, path: &Path) -> Result<(), Error> {
-        let text = std::fs::read_to_string(path).map_err(|error| model::Error::Io {
-            path: path.to_path_buf(),
-            error,
-        })?;
-        let file: ControllersFile = model::config::parse_toml(&text, path)?;
-        let specs = file.validate().map_err(|e| e.in_file(path))?;
-        if let Some(dup) = specs.iter().find(|s| self.names().any(|n| n == s.name)) {
-            return Err(Error::Variant {
-                name: path.display().to_string(),
-                message: format!("scheme {:?} is already in the controllers file", dup.name),
-            });
-        }
-        self.controllers.extend(specs);
-        Ok(())
+        extend_controllers(&mut self.controllers, path)
     }
 
     fn root(&self) -> PathBuf {
@@ -104,4 +91,23 @@ impl Inputs {
             .cloned()
             .ok_or_else(|| Error::MissingController(name.to_string()))
     }
+}
+
+/// Appends the schemes of the controllers file at `path` (read from disk) to `list`;
+/// a name already in `list` is refused and nothing is added.
+pub fn extend_controllers(list: &mut Vec<ControllerSpec>, path: &Path) -> Result<(), Error> {
+    let text = std::fs::read_to_string(path).map_err(|error| model::Error::Io {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    let file: ControllersFile = model::config::parse_toml(&text, path)?;
+    let specs = file.validate().map_err(|e| e.in_file(path))?;
+    if let Some(dup) = specs.iter().find(|s| list.iter().any(|l| l.name == s.name)) {
+        return Err(Error::Variant {
+            name: path.display().to_string(),
+            message: format!("scheme {:?} is already in the controllers file", dup.name),
+        });
+    }
+    list.extend(specs);
+    Ok(())
 }
