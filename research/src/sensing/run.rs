@@ -104,12 +104,12 @@ pub struct Figures {
     pub diagnoses: Vec<Diagnosis>,
     /// What the sensing chain counted (realistic).
     pub chain: ChainStats,
-    /// How long the vehicle was held at rest before the run for the navigator to be
-    /// ready (s; realistic sensing).
+    /// How long the vehicle waited, not flown, for the navigator to be ready before
+    /// the run (s; realistic sensing).
     pub settle_s: f64,
 }
 
-/// Longest the vehicle is held at rest for the navigator to be ready (s).
+/// Longest the vehicle waits, not flown, for the navigator to be ready (s).
 pub const MAX_SETTLE: f64 = 60.0;
 
 /// Runs `s` tracking `reference`. Under realistic sensing the vehicle is not flown
