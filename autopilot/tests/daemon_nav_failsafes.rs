@@ -34,7 +34,12 @@ fn set(r: &mut SensorRig, id: &str, value: f64) {
 /// `tests/acceptance/test_sensors.py` has it (fed the fused estimate it declares
 /// healthy thrusters: docs/sensors.md).
 fn holding(s: &plant_sim::Scenario) -> SensorRig {
-    let mut r = SensorRig::new(s, None);
+    holding_glitched(s, None)
+}
+
+/// [`holding`] with the links' messages passed through `glitch`.
+fn holding_glitched(s: &plant_sim::Scenario, glitch: Option<sensing_rig::Glitch>) -> SensorRig {
+    let mut r = SensorRig::new(s, glitch);
     set(&mut r, "FD_ENABLE", 0.0);
     r.run(4.0);
     assert_eq!(r.arm_within(20.0), AckResult::Accepted, "{:?}", r.all_texts);
@@ -274,14 +279,7 @@ fn out_of_order_stamps_are_refused_and_counted() {
         }
         _ => {}
     });
-    let mut r = SensorRig::new(&s, Some(glitch));
-    set(&mut r, "FD_ENABLE", 0.0);
-    r.run(4.0);
-    assert_eq!(r.arm_within(20.0), AckResult::Accepted, "{:?}", r.all_texts);
-    assert_eq!(r.mode(FlightMode::AltHold), AckResult::Accepted);
-    r.depth_setpoint(2.0);
-    r.run(10.0);
-    assert_eq!(r.mode(FlightMode::PosHold), AckResult::Accepted);
+    let mut r = holding_glitched(&s, Some(glitch));
     let errs = run_until(&mut r, 60.0);
     let err_max = errs.iter().skip(3).map(|x| x.2).fold(0.0, f64::max);
     let report = r.ap.sensing_report();

@@ -415,26 +415,34 @@ const BATTERY_ACTIONS: [BatteryAction; 4] = [
     BatteryAction::Surface,
 ];
 
-/// A battery failsafe action at `battery.key`.
-macro_rules! battery_action {
-    ($key:ident => $id:literal, $what:literal) => {
+/// An enumerated setting at `section.key`: `names` in value order, `all` the values by
+/// parameter value (`as u8` of each is its value).
+macro_rules! choice {
+    ($section:ident . $key:ident => $id:literal, $names:expr, $all:expr, $what:literal) => {
         Entry {
             tunable: Tunable::choice(
-                concat!("battery.", stringify!($key)),
+                concat!(stringify!($section), ".", stringify!($key)),
                 $id,
-                &["none", "warn", "disarm", "surface"],
+                $names,
                 0.0,
                 $what,
             ),
-            file: Some(|c| f64::from(c.battery.$key as u8)),
-            get: |s| f64::from(s.battery.$key as u8),
+            file: Some(|c| f64::from(c.$section.$key as u8)),
+            get: |s| f64::from(s.$section.$key as u8),
             set: |s, v| {
-                s.battery.$key = BATTERY_ACTIONS[v as usize];
+                s.$section.$key = $all[v as usize];
                 Ok(())
             },
             cap: None,
             disarmed_only: false,
         }
+    };
+}
+
+/// A battery failsafe action at `battery.key`.
+macro_rules! battery_action {
+    ($key:ident => $id:literal, $what:literal) => {
+        choice!(battery.$key => $id, &["none", "warn", "disarm", "surface"], BATTERY_ACTIONS, $what)
     };
 }
 
@@ -465,30 +473,10 @@ pub const BATTERY: [Entry; 10] = [
 /// a few cm) and trips within seconds of losing the DVL too (docs/sensors.md).
 #[rustfmt::skip]
 pub const NAV_FAILSAFE: [Entry; 3] = [
-    Entry {
-        tunable: Tunable::choice("failsafe.ekf_action", "FS_EKF_ACTION", &NavAction::NAMES, 0.0,
-            "position lost in AUTO, GUIDED, POSHOLD, RTL: 0 off, 1 warn, 2 disarm, 3 ALT_HOLD, 4 SURFACE"),
-        file: Some(|c| f64::from(c.failsafe.ekf_action as u8)),
-        get: |s| f64::from(s.failsafe.ekf_action as u8),
-        set: |s, v| {
-            s.failsafe.ekf_action = NavAction::ALL[v as usize];
-            Ok(())
-        },
-        cap: None,
-        disarmed_only: false,
-    },
+    choice!(failsafe.ekf_action => "FS_EKF_ACTION", &NavAction::NAMES, NavAction::ALL,
+        "position lost in AUTO, GUIDED, POSHOLD, RTL: 0 off, 1 warn, 2 disarm, 3 ALT_HOLD, 4 SURFACE"),
     at!(failsafe.ekf_threshold => "FS_EKF_THRESH", 0.05, 1.0, "m",
         "position lost above this horizontal 1-sigma"),
-    Entry {
-        tunable: Tunable::choice("failsafe.depth_action", "FS_DEPTH_ACTION", &DepthAction::NAMES, 0.0,
-            "depth lost in a mode holding depth: 0 off, 1 warn, 2 disarm, 3 SURFACE (thrust up)"),
-        file: Some(|c| f64::from(c.failsafe.depth_action as u8)),
-        get: |s| f64::from(s.failsafe.depth_action as u8),
-        set: |s, v| {
-            s.failsafe.depth_action = DepthAction::ALL[v as usize];
-            Ok(())
-        },
-        cap: None,
-        disarmed_only: false,
-    },
+    choice!(failsafe.depth_action => "FS_DEPTH_ACTION", &DepthAction::NAMES, DepthAction::ALL,
+        "depth lost in a mode holding depth: 0 off, 1 warn, 2 disarm, 3 SURFACE (thrust up)"),
 ];
