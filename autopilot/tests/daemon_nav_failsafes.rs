@@ -6,7 +6,6 @@
 //! Scenarios: `realistic.toml` without the ideal pose, its sensor tables changed.
 
 use autopilot::daemon::commands::AckResult;
-use autopilot::daemon::io::GcsInput;
 use autopilot::daemon::modes::FlightMode;
 use mavlink::dialects::common::MavMessage;
 
@@ -22,17 +21,18 @@ fn variant(f: impl FnOnce(&mut SensorsConfig)) -> plant_sim::Scenario {
     s
 }
 
-/// Sets a parameter.
-fn set(r: &mut SensorRig, id: &str, value: f64) {
-    r.gcs(GcsInput::ParamSet {
-        id: id.into(),
-        value: value as f32,
-    });
+/// The fault detector, on throughout, declared nothing: no thruster failed.
+fn no_fault_declared(r: &SensorRig) {
+    let declared: Vec<_> = r
+        .all_texts
+        .iter()
+        .filter(|t| t.starts_with("Thruster"))
+        .collect();
+    assert!(declared.is_empty(), "{declared:?} {:?}", r.all_texts);
 }
 
-/// Armed, 2 m deep in POSHOLD from about 16 s; the fault detector off, as
-/// `tests/acceptance/test_sensors.py` has it (fed the fused estimate it declares
-/// healthy thrusters: docs/sensors.md).
+/// Armed, 2 m deep in POSHOLD from about 16 s (the fault detector on, its default:
+/// on the sensor suite its residual is the IMU's).
 fn holding(s: &plant_sim::Scenario) -> SensorRig {
     holding_glitched(s, None)
 }
@@ -40,7 +40,6 @@ fn holding(s: &plant_sim::Scenario) -> SensorRig {
 /// [`holding`] with the links' messages passed through `glitch`.
 fn holding_glitched(s: &plant_sim::Scenario, glitch: Option<sensing_rig::Glitch>) -> SensorRig {
     let mut r = SensorRig::new(s, glitch);
-    set(&mut r, "FD_ENABLE", 0.0);
     r.run(4.0);
     assert_eq!(r.arm_within(20.0), AckResult::Accepted, "{:?}", r.all_texts);
     assert_eq!(r.mode(FlightMode::AltHold), AckResult::Accepted);
@@ -115,6 +114,7 @@ fn a_thirty_second_fix_dropout_is_dead_reckoned_on_the_dvl_and_survived() {
     );
     assert!(report.last_drift_m < 1.0, "{report:?}");
     assert!(r.ap.is_armed() && r.ap.mode() == FlightMode::PosHold);
+    no_fault_declared(&r);
 }
 
 #[test]
@@ -185,6 +185,7 @@ fn losing_the_dvl_too_loses_the_position_and_the_failsafe_holds_depth_and_headin
     assert_eq!(r.ap.mode(), FlightMode::PosHold, "{:?}", r.all_texts);
     let rep = r.ap.sensing_report().failsafes;
     assert_eq!((rep.position_lost, rep.dvl_lost), (1, 1), "{rep:?}");
+    no_fault_declared(&r);
 }
 
 #[test]
@@ -218,6 +219,7 @@ fn a_failed_pressure_sensor_surfaces_thrusting_up_without_depth_control() {
             .any(|(why, n)| *why == "not_finite" && *n > 100),
         "{refused:?}"
     );
+    no_fault_declared(&r);
 }
 
 #[test]
@@ -232,6 +234,7 @@ fn a_stuck_pressure_sensor_is_detected_and_surfaced() {
     let lost = said(&r, "Depth sensor error").expect("the depth text");
     assert!(lost.contains("pressure stuck"), "{lost}");
     assert_eq!(r.ap.mode(), FlightMode::Surface, "{:?}", r.all_texts);
+    no_fault_declared(&r);
 }
 
 #[test]
@@ -262,6 +265,7 @@ fn five_metre_fix_spikes_are_refused_and_never_flown() {
     assert!(err_max < 0.3, "{err_max}");
     assert!(said(&r, "Position jumped").is_none(), "{:?}", r.all_texts);
     assert!(said(&r, "failsafe").is_none(), "{:?}", r.all_texts);
+    no_fault_declared(&r);
 }
 
 /// Stamps that go back in time are refused at the wire and counted, and change nothing:
@@ -298,4 +302,5 @@ fn out_of_order_stamps_are_refused_and_counted() {
     assert!(wire("dvl") >= 5 && wire("fix") >= 3, "{report:?}");
     assert!(err_max < 0.5, "{err_max}");
     assert!(r.ap.is_armed() && r.ap.mode() == FlightMode::PosHold);
+    no_fault_declared(&r);
 }

@@ -191,3 +191,47 @@ fn the_first_tick_waits_for_the_source_then_a_timer_answers_it() {
     let act: Actuation = r.ap.poll_plant().expect("answered by the timer");
     assert!(!act.armed && act.lockstep && act.time_usec == 0);
 }
+
+/// The fault detector on the sensor suite (its residual the IMU's): station keeping in
+/// the current declares nothing, then thruster 3 losing 75 % is named within a second
+/// and the vehicle holds on.
+#[test]
+fn a_thruster_loss_is_named_on_the_fused_estimate_and_nothing_before() {
+    const FAULT_T: f64 = 35.0;
+    let mut s = scenario("realistic_current.toml", false);
+    s.faults = vec![plant_sim::fault::Fault::loss(2, 0.75, FAULT_T)];
+    let mut r = SensorRig::new(&s, None);
+    r.run(4.0);
+    assert_eq!(r.arm_within(20.0), AckResult::Accepted, "{:?}", r.all_texts);
+    assert_eq!(r.mode(FlightMode::AltHold), AckResult::Accepted);
+    r.depth_setpoint(2.0);
+    r.run(10.0);
+    assert_eq!(r.mode(FlightMode::PosHold), AckResult::Accepted);
+    while r.truth_time() < FAULT_T - 0.01 {
+        r.step();
+    }
+    let before: Vec<_> = r
+        .all_texts
+        .iter()
+        .filter(|t| t.starts_with("Thruster"))
+        .cloned()
+        .collect();
+    assert!(before.is_empty(), "declared before the fault: {before:?}");
+    r.run(3.0);
+    let named = r
+        .all_texts
+        .iter()
+        .find(|t| t.starts_with("Thruster"))
+        .cloned()
+        .unwrap_or_default();
+    println!("after the loss at {FAULT_T} s: {named:?}");
+    let m = named
+        .strip_prefix("Thruster 3 fault: ")
+        .and_then(|rest| rest.split_once("% effective (t="))
+        .expect("thruster 3 named alone");
+    let eff: f64 = m.0.parse().expect("a percentage");
+    let at: f64 = m.1.trim_end_matches("s)").parse().expect("a time");
+    assert!((eff / 100.0 - 0.25).abs() <= 0.15, "{named}");
+    assert!((0.0..=1.0).contains(&(at - FAULT_T)), "{named}");
+    assert!(r.ap.is_armed() && r.ap.mode() == FlightMode::PosHold);
+}

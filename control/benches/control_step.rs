@@ -10,7 +10,7 @@ use std::path::PathBuf;
 
 use control::alloc::{Allocator, Mode};
 use control::control_loop::{Detection, Manual};
-use control::fdi::{Detector, FdiConfig};
+use control::fdi::{Detector, FdiConfig, Inertial};
 use control::{ControlLoop, Controller, ControllersFile};
 use criterion::{Criterion, criterion_group, criterion_main};
 use guidance::{PaperTrajectory, ReferenceSource};
@@ -167,6 +167,35 @@ fn bench(c: &mut Criterion) {
             black_box(det.last_test().statistic)
         })
     });
+    // The same on the inertial residual (the sensor suite): an IMU sample with each
+    // step, the velocity among the background's regressors.
+    let mut det = Detector::new(fdi, &frame, vehicle);
+    let mut t = 0.0;
+    det.applied(&thrust);
+    let imu = |t: f64| Inertial {
+        accel: Some([0.1 * t.sin(), 0.0, 0.0]),
+        rates: Vector4::new(0.1 * (1.0 - t.cos()), 0.0, 0.0, 0.0),
+    };
+    while t < fdi.warmup + 1.0 {
+        t += fdi.sample_period;
+        det.sense(&imu(t));
+        det.step(t, &Vector4::new(t.sin(), 0.0, 0.0, 0.0), fdi.sample_period);
+    }
+    group.bench_function(
+        "fault detector on the IMU's residual: one test (6 thrusters x 31 onsets)",
+        |b| {
+            b.iter(|| {
+                t += fdi.sample_period;
+                det.sense(black_box(&imu(t)));
+                det.step(
+                    t,
+                    black_box(&Vector4::new(t.sin(), 0.0, 0.0, 0.0)),
+                    fdi.sample_period,
+                );
+                black_box(det.last_test().statistic)
+            })
+        },
+    );
     group.finish();
 }
 

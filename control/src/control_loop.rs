@@ -23,7 +23,7 @@ use model::{Frame, Vector4, Vector6, Vehicle, earth_to_body};
 
 use crate::alloc::{Allocation, Allocator};
 use crate::eso::Estimate;
-use crate::fdi::{Detector, Diagnosis, FdiConfig};
+use crate::fdi::{Detector, Diagnosis, FdiConfig, Inertial};
 use crate::{Controller, ControllerSpec, Output, StepError};
 
 /// How the loop uses its fault detector.
@@ -147,6 +147,9 @@ impl ControlLoop {
         self.detect(t, y, dt);
         let a = self.allocator.allocate(&earth_to_body(y[3], &force));
         let a = self.with_probe(t, a);
+        if let Some(d) = &mut self.detector {
+            d.saturated(a.saturated);
+        }
         self.controller.applied(&a.achieved);
         if let Some(d) = &mut self.detector {
             d.applied(&a.thrust);
@@ -164,6 +167,7 @@ impl ControlLoop {
     pub fn observe(&mut self, t: f64, y: &Vector4, dt: f64) -> Result<Estimate, StepError> {
         if let Some(d) = &mut self.detector {
             d.applied(&Vector6::zeros());
+            d.saturated(0);
         }
         self.detect(t, y, dt);
         self.controller.observe(y, dt)
@@ -178,6 +182,15 @@ impl ControlLoop {
     /// The measurement (m, rad) the observer expects `dt` (s) after its last update.
     pub fn predicted(&self, dt: f64) -> Vector4 {
         self.controller.predicted(dt)
+    }
+
+    /// The IMU's sample for the next step or observation: the fault detector builds
+    /// that step's residual from it rather than from the pose (`fdi::Inertial`).
+    /// Flying on a fused estimate, give one before every step.
+    pub fn sense(&mut self, s: &Inertial) {
+        if let Some(d) = &mut self.detector {
+            d.sense(s);
+        }
     }
 
     /// The next declaration of the fault detector.

@@ -20,7 +20,7 @@ import time
 from conftest import CONFIG, write_config, write_scenario
 from missions import cross_track, local_points, read_waypoints, truth_rows, upload
 from pymavlink import mavutil
-from test_sensors import SPEED, arm_when_ready, blind, detector_off, dive, stats_of
+from test_sensors import SPEED, arm_when_ready, blind, declarations, dive, stats_of
 
 M = mavutil.mavlink
 SURVEY = CONFIG / "missions" / "survey6.waypoints"
@@ -57,7 +57,6 @@ def fly_survey(stack, tmp_path, replace=()):
     home, items = read_waypoints(SURVEY, with_home=True)
     assert upload(gcs, items, home=home).type == M.MAV_MISSION_ACCEPTED
     estimator_often(gcs)
-    detector_off(gcs)
     arm_when_ready(gcs)
     assert gcs.set_mode("POSHOLD").result == M.MAV_RESULT_ACCEPTED
     t_auto = gcs.sim_time()
@@ -88,6 +87,7 @@ def test_a_thirty_second_fix_dropout_mid_survey_is_dead_reckoned_and_the_survey_
     t_done = gcs.sim_time()
     gcs.wait("STATUSTEXT", lambda s: "Mission complete" in s.text)
     plant.stop()
+    assert not declarations(gcs), gcs.texts  # the detector on, no thruster fault
     counts = stats_of(ap, stats)
     texts = gcs.texts
     # The scripted 30 s, and maybe a few seconds now and then: with 5 % of the fixes
@@ -147,6 +147,7 @@ def test_losing_the_dvl_too_loses_the_position_holds_depth_and_heading_then_auto
     reached = []
     until_done(gcs, reached, 400 / SPEED + 30)
     plant.stop()
+    assert not declarations(gcs), gcs.texts  # the detector on, no thruster fault
     counts = stats_of(ap, stats)
     rows = truth_rows(truth, t_acted, t_good)
     depth_err = max(abs(r[3] - rows[0][3]) for r in rows)
@@ -168,7 +169,6 @@ def test_five_metre_fix_spikes_are_refused_and_never_flown(stack, tmp_path):
     plant, ap, gcs = stack(scenario, plant_args=("--speed", str(SPEED), "--truth", str(truth)),
                            autopilot_args=("--stats", str(stats)), config=patient(tmp_path))
     estimator_often(gcs)
-    detector_off(gcs)
     arm_when_ready(gcs)
     t_hold = dive(gcs, 2.0)
     gcs.wait_sim_time(t_hold + 5.0)
@@ -182,6 +182,7 @@ def test_five_metre_fix_spikes_are_refused_and_never_flown(stack, tmp_path):
             break
         glitches += bool(e.flags & M.ESTIMATOR_GPS_GLITCH)
     plant.stop()
+    assert not declarations(gcs), gcs.texts  # the detector on, no thruster fault
     counts = stats_of(ap, stats)
     fix = dict(counts["kinds"])["fix"]
     refused = dict(fix["refused"]).get("innovation", 0)
@@ -200,7 +201,6 @@ def test_a_failed_pressure_sensor_surfaces_without_depth_control(stack, tmp_path
     scenario = write_scenario(tmp_path, "pressure", base="realistic_pressure_failure.toml")
     plant, ap, gcs = stack(scenario, plant_args=("--speed", str(SPEED), "--truth", str(truth)),
                            autopilot_args=("--stats", str(stats)), config=patient(tmp_path))
-    detector_off(gcs)
     arm_when_ready(gcs)
     t_hold = dive(gcs, 2.0)
     assert t_hold < 29.0, t_hold
@@ -212,6 +212,7 @@ def test_a_failed_pressure_sensor_surfaces_without_depth_control(stack, tmp_path
     gcs.wait_sim_time(t_acted + 20.0)
     assert gcs.wait("HEARTBEAT").base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
     plant.stop()
+    assert not declarations(gcs), gcs.texts  # the detector on, no thruster fault
     counts = stats_of(ap, stats)
     pressure = dict(counts["kinds"])["pressure"]
     rows = truth_rows(truth, t_acted, t_acted + 20.0)

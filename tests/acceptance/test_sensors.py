@@ -6,7 +6,10 @@ loop flies on its estimate. Figures come from plant-sim's ground truth (`--truth
 
 * station keeping 2 m deep in realistic_current.toml's 0.3 m/s current for 120 s;
 * the shipped survey in AUTO in calm water (realistic.toml);
-* ESTIMATOR_STATUS and SYS_STATUS's sensor bits, present and healthy.
+* ESTIMATOR_STATUS and SYS_STATUS's sensor bits, present and healthy;
+* a thruster switched off at run time (MAV_CMD_INJECT_FAILURE) named within a second,
+  the fault detector's residual then being the IMU's; no declaration in any other
+  test of the suite.
 
 The issue's targets: horizontal RMS <= 0.15 m and max <= 0.5 m, depth RMS <= 0.02 m,
 heading RMS <= 1 deg while holding station; cross-track <= 0.3 m along the survey.
@@ -15,12 +18,13 @@ said (`GAPS`): the test then guards against regressions, not for the target."""
 
 import json
 import math
-import os
+import re
 import time
 
 from conftest import CONFIG, Gcs, start_autopilot, start_plant, wrap, write_config, write_scenario
 from missions import cross_track, local_points, read_waypoints, truth_rows, upload
 from pymavlink import mavutil
+from test_faults import station_excursion, switch_off
 
 M = mavutil.mavlink
 # Lockstep paced at this many times real time: pymavlink and the daemon keep up at
@@ -34,6 +38,7 @@ SURVEY = CONFIG / "missions" / "survey6.waypoints"
 # measured figure and a margin; see docs/sensors.md, "In the daemon").
 TARGETS = {"h_rms": 0.15, "h_max": 0.5, "z_rms": 0.02, "psi_rms_deg": 1.0, "cross_track": 0.3}
 GAPS = {}
+FAULT_DRIFT = 1.0  # m in the 10 s after a horizontal thruster is switched off
 
 
 def bound(name):
@@ -45,16 +50,11 @@ def blind(tmp_path, name, base):
     return write_scenario(tmp_path, name, base=base, replace=[("ideal_pose = true", "ideal_pose = false")])
 
 
-def detector_off(gcs):
-    """FD_ENABLE 0: fed the fused estimate, the fault detector (tuned on the ideal
-    pose) declares healthy thrusters faulty within seconds of holding station and
-    reallocates around them (issue 12 has its retuning as a deliverable of its own);
-    these tests measure the navigation and the loop, with it off. SENSORS_FD=1 leaves
-    it on, to measure that."""
-    if os.environ.get("SENSORS_FD") == "1":
-        return
-    ack = gcs.set_param("FD_ENABLE", 0, M.MAV_PARAM_TYPE_INT32)
-    assert ack.param_value == 0, ack
+def declarations(gcs):
+    """The fault detector's STATUSTEXTs so far. It runs on the sensor suite as on the
+    ideal pose (its residual is then the IMU's: docs/fault-detection.md), so a test
+    with no thruster fault asserts there are none."""
+    return [t for t in gcs.texts if t.startswith("Thruster")]
 
 
 def arm_when_ready(gcs, timeout=30.0):
@@ -109,7 +109,6 @@ def test_station_keeping_in_a_current_on_the_sensors_alone(stack, tmp_path):
     plant, ap, gcs = stack(scenario, plant_args=("--speed", str(SPEED), "--truth", str(truth)),
                            autopilot_args=("--stats", str(stats)))
     wall0 = time.time()
-    detector_off(gcs)
     t_armed = arm_when_ready(gcs)
     t_hold = dive(gcs, DEPTH)
     # The station: POSHOLD's reference, once at rest (entered at the estimate with its
@@ -137,7 +136,7 @@ def test_station_keeping_in_a_current_on_the_sensors_alone(stack, tmp_path):
     print("station keeping, truth: horizontal RMS {h_rms:.3f} m, max {h_max:.3f} m, depth RMS {z_rms:.4f} m, "
           "heading RMS {psi_rms_deg:.2f} deg".format(**got))
     print(f"sensing counters: {json.dumps(counts)}")
-    declared = [t for t in texts if t.startswith("Thruster")]
+    declared = [t for t in texts if t.startswith("Thruster")]  # as declarations(gcs)
     print(f"fault declarations: {len(declared)} {declared[:3]}")
     assert not declared, texts
     assert counts["flying"] == "fused" and counts["odometry_not_flown"] == 0, counts
@@ -147,13 +146,44 @@ def test_station_keeping_in_a_current_on_the_sensors_alone(stack, tmp_path):
         assert v <= bound(k), (k, v, bound(k))
 
 
+def test_a_thruster_switched_off_is_named_on_the_sensors_alone(stack, tmp_path):
+    """realistic_current.toml without the ideal pose, plant-sim's command link open:
+    POSHOLD 2 m deep, then thruster 3 switched off. The detector must name it within
+    1 s of simulated time and name no other. With surge and yaw held, the three
+    horizontal thrusters left give at most 57 N of sway (thruster 2 in reverse against
+    4): less than the 80 N the 0.3 m/s cross current's drag needs, so the vehicle
+    drifts downstream, about 0.045 m/s (measured); bounded here at FAULT_DRIFT."""
+    truth = tmp_path / "truth.csv"
+    scenario = blind(tmp_path, "blind_fault", "realistic_current.toml")
+    plant, _, gcs = stack(scenario, plant_args=("--speed", str(SPEED), "--truth", str(truth),
+                                                "--command", "udpin:127.0.0.1:0"))
+    port = int(plant.wait_line(r"command link on udpin:127\.0\.0\.1:(\d+)").group(1))
+    cmd = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=250, source_component=190)
+    arm_when_ready(gcs)
+    t_hold = dive(gcs, DEPTH)
+    gcs.wait_sim_time(t_hold + 10.0)
+    assert not declarations(gcs), gcs.texts
+    injected = switch_off(cmd, plant, 3)
+    gcs.wait_sim_time(injected + 10.0, timeout=10.0 / SPEED + 60)
+    texts = declarations(gcs)
+    plant.stop()
+    print(f"thruster 3 off at {injected:.3f} s: {texts}")
+    assert texts and texts[0].startswith("Thruster 3 dead"), gcs.texts
+    declared = float(re.search(r"t=([\d.]+)s", texts[0]).group(1))
+    print(f"{texts[0]!r}: {declared - injected:.2f} s after the injection")
+    assert 0.0 <= declared - injected <= 1.0, (texts[0], injected)
+    assert all(t.startswith("Thruster 3") for t in texts), texts
+    excursion = station_excursion(truth, injected - 0.5, injected + 10.0)
+    print(f"largest horizontal excursion from station after the fault: {excursion:.3f} m")
+    assert excursion <= FAULT_DRIFT, excursion
+
+
 def test_survey_in_auto_on_the_sensors_alone(stack, tmp_path):
     truth = tmp_path / "truth.csv"
     scenario = blind(tmp_path, "blind_calm", "realistic.toml")
     plant, _, gcs = stack(scenario, plant_args=("--speed", str(SPEED), "--truth", str(truth)))
     home, items = read_waypoints(SURVEY, with_home=True)
     assert upload(gcs, items, home=home).type == M.MAV_MISSION_ACCEPTED
-    detector_off(gcs)
     arm_when_ready(gcs)
     assert gcs.set_mode("POSHOLD").result == M.MAV_RESULT_ACCEPTED
     t_auto = gcs.sim_time()
@@ -168,7 +198,7 @@ def test_survey_in_auto_on_the_sensors_alone(stack, tmp_path):
             break
     t_done = gcs.sim_time()
     gcs.wait("STATUSTEXT", lambda s: "Mission complete" in s.text)
-    assert not [t for t in gcs.texts if t.startswith("Thruster")], gcs.texts
+    assert not declarations(gcs), gcs.texts
     plant.stop()
     assert reached == [1, 2, 3, 4, 5, 6], reached
     rows = truth_rows(truth, t_auto, t_done)

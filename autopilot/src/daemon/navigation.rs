@@ -277,6 +277,12 @@ impl Navigation {
         true
     }
 
+    /// The IMU's sample for the next step or observation (the fault detector's
+    /// inertial residual).
+    pub(super) fn sense(&mut self, s: &control::fdi::Inertial) {
+        self.control.sense(s);
+    }
+
     /// Between two control steps: the observer takes in `y` (m, rad), `dt` (s) after the
     /// previous measurement, the applied force kept.
     pub(super) fn observe_held(&mut self, y: &Vector4, dt: f64) {

@@ -10,7 +10,8 @@
 //!
 //! The measurement is the plant's ODOMETRY, or, flying on the sensor suite
 //! ([`super::sensing`]), the navigator's fused estimate at each HIL_SENSOR tick: both
-//! take the same path from the gate on ([`Autopilot::fly`]).
+//! take the same path from the gate on ([`Autopilot::fly`]). A tick also gives the
+//! fault detector the IMU's acceleration, its residual on the sensor suite.
 
 use std::time::Duration;
 
@@ -107,7 +108,10 @@ impl Autopilot {
         self.sensing_notes();
         self.navigation_failsafes();
         match tick {
-            Tick::Fly(m) => self.fly(&m, now, clock),
+            Tick::Fly(m) => {
+                self.nav.sense(&self.sensing.inertial());
+                self.fly(&m, now, clock)
+            }
             Tick::Hold => {
                 self.nav.held(now);
                 self.nav.hold_answer(s.time_usec)
@@ -122,7 +126,10 @@ impl Autopilot {
         self.sensing_notes();
         self.navigation_failsafes();
         match tick {
-            Tick::Fly(m) => self.fly(&m, now, Clock::Measurement),
+            Tick::Fly(m) => {
+                self.nav.sense(&self.sensing.inertial());
+                self.fly(&m, now, Clock::Measurement)
+            }
             _ => self.nav.hold_answer(time_usec),
         }
     }

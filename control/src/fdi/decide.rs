@@ -1,9 +1,57 @@
 //! Each test's result: the best thruster, its group and rivals, confirmation over
 //! successive tests, then the declaration (`known`).
 
-use model::{DOF, THRUSTERS, Vector4};
+use model::{DOF, THRUSTERS, Vector4, Vector6};
 
-use super::{Detector, Test, bits, glr};
+use super::{Detector, FdiConfig, bits, glr};
+
+/// The best explanation found in the last test (for telemetry and tuning).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Test {
+    /// Largest statistic over thrusters and onsets.
+    pub statistic: f64,
+    /// Its thruster (0-based).
+    pub thruster: usize,
+    /// Its effectiveness change.
+    pub change: f64,
+    /// Its onset (s).
+    pub onset: f64,
+    /// The best statistic of a thruster outside the best one's group.
+    pub runner_up: f64,
+    /// The newest residual (body wrench, N and N m).
+    pub residual: [f64; DOF],
+    /// The residual scale the test used per channel (N, N, N, N m).
+    pub scale: [f64; DOF],
+    /// Of which the measured noise's part (N, N, N, N m), see `noise`.
+    pub noise_scale: [f64; DOF],
+}
+
+impl Detector {
+    /// Changes the statistic that declares a change.
+    pub fn set_threshold(&mut self, threshold: f64) {
+        self.config.threshold = threshold;
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &FdiConfig {
+        &self.config
+    }
+
+    /// Thrusters that cannot be told apart from thruster `k` (bit mask).
+    pub fn group(&self, k: usize) -> u8 {
+        self.groups[k]
+    }
+
+    /// The effectiveness believed for each thruster (0..1).
+    pub fn effectiveness(&self) -> &Vector6 {
+        &self.belief
+    }
+
+    /// The last test's best explanation.
+    pub fn last_test(&self) -> &Test {
+        &self.last_test
+    }
+}
 
 impl Detector {
     /// Runs the test on the window ending at `t` (s) and acts on its result.

@@ -6,7 +6,7 @@
 
 use model::{DOF, THRUSTERS, Vector4};
 
-use super::{Detector, MAX_SAMPLES};
+use super::{Detector, MAX_SAMPLES, Regressors};
 
 /// Per thruster: the largest statistic over the onsets, its change and onset index;
 /// and per channel the variance along a change's time course (`projected_variance`).
@@ -30,20 +30,21 @@ pub(super) struct Evaluation {
 
 impl Detector {
     /// `x` (the newest `window_len` samples) less its projection on the polynomial background
-    /// and on channel `c`'s model-error regressor `g`.
+    /// and on channel `c`'s regressors `g`.
     pub(super) fn without_background(
         &self,
         x: &[f64; MAX_SAMPLES],
-        g: &[[f64; DOF]; MAX_SAMPLES],
+        g: &Regressors,
         c: usize,
     ) -> [f64; MAX_SAMPLES] {
         let n = self.window_len;
-        let mut p = [0.0; 5];
+        let mut p = [0.0; 6];
         for j in 0..n {
             for m in 0..4 {
                 p[m] += self.background_basis[j][m] * x[j];
             }
-            p[4] += g[j][c] * x[j];
+            p[4] += g[0][j][c] * x[j];
+            p[5] += g[1][j][c] * x[j];
         }
         let mut v = [0.0; MAX_SAMPLES];
         for j in 0..n {
@@ -51,7 +52,8 @@ impl Detector {
                 - (0..4)
                     .map(|m| self.background_basis[j][m] * p[m])
                     .sum::<f64>()
-                - g[j][c] * p[4];
+                - g[0][j][c] * p[4]
+                - g[1][j][c] * p[5];
         }
         v
     }
@@ -61,7 +63,7 @@ impl Detector {
     fn fit(
         &self,
         rt: &[[f64; DOF]; MAX_SAMPLES],
-        g: &[[f64; DOF]; MAX_SAMPLES],
+        g: &Regressors,
         j0: usize,
         a: f64,
         input: impl Fn(usize) -> f64,
@@ -69,7 +71,7 @@ impl Detector {
         let mut filter = Filter3::default();
         let mut uu = 0.0;
         let mut qu = [0.0; 4];
-        let mut gu = [0.0; DOF];
+        let mut gu = [[0.0; DOF]; 2];
         let mut nc = [0.0; DOF];
         for j in j0..self.window_len {
             let y = filter.push(input(j), a);
@@ -78,13 +80,14 @@ impl Detector {
                 qu[m] += self.background_basis[j][m] * y;
             }
             for c in 0..DOF {
-                gu[c] += g[j][c] * y;
+                gu[0][c] += g[0][j][c] * y;
+                gu[1][c] += g[1][j][c] * y;
                 nc[c] += y * rt[j][c];
             }
         }
         let left = uu - qu.iter().map(|x| x * x).sum::<f64>();
         Fit {
-            energy_left: std::array::from_fn(|c| left - gu[c] * gu[c]),
+            energy_left: std::array::from_fn(|c| left - gu[0][c] * gu[0][c] - gu[1][c] * gu[1][c]),
             residual_product: nc,
         }
     }
@@ -107,7 +110,7 @@ impl Detector {
     fn step_statistic(
         &self,
         rt: &[[f64; DOF]; MAX_SAMPLES],
-        g: &[[f64; DOF]; MAX_SAMPLES],
+        g: &Regressors,
         first: usize,
         last: usize,
         a: f64,
@@ -125,7 +128,7 @@ impl Detector {
     fn projected_variance(
         &self,
         rt: &[[f64; DOF]; MAX_SAMPLES],
-        g: &[[f64; DOF]; MAX_SAMPLES],
+        g: &Regressors,
         first: usize,
         last: usize,
         a: f64,
@@ -153,30 +156,17 @@ impl Detector {
         // wrench seen through the observer (a model error, a wrong mass above all, shows
         // as a residual proportional to it, abrupt when the command is). `g[j][c]` is
         // the latter made orthonormal to the polynomial (zero when it adds nothing).
-        let mut g = [[0.0; DOF]; MAX_SAMPLES];
+        let mut g: Regressors = [[[0.0; DOF]; MAX_SAMPLES]; 2];
         for c in 0..DOF {
-            let mut filter = Filter3::steady(self.told_wrenches[self.at(0)][c]);
-            for (j, gj) in g.iter_mut().enumerate().take(n) {
-                gj[c] = filter.push(self.told_wrenches[self.at(j)][c], a);
-            }
-            let mut p = [0.0; 4];
-            for (j, gj) in g.iter().enumerate().take(n) {
-                for (m, pm) in p.iter_mut().enumerate() {
-                    *pm += self.background_basis[j][m] * gj[c];
-                }
-            }
-            let mut norm = 0.0;
-            for (j, gj) in g.iter_mut().enumerate().take(n) {
-                gj[c] -= (0..4)
-                    .map(|m| self.background_basis[j][m] * p[m])
-                    .sum::<f64>();
-                norm += gj[c] * gj[c];
-            }
+            let told = |j: usize| self.told_wrenches[self.at(j)][c];
             let scale = self.config.sigma[c].max(1e-9);
-            let keep =
-                self.config.model_error_term && norm.sqrt() > 1e-3 * scale * (n as f64).sqrt();
-            for gj in g.iter_mut().take(n) {
-                gj[c] = if keep { gj[c] / norm.sqrt() } else { 0.0 };
+            if self.config.model_error_term {
+                self.regressor(&mut g, 0, c, told, a, 1e-3 * scale);
+            }
+            if self.inertial_in_use {
+                // m/s: a velocity that changes by less tells nothing of a slope.
+                let velocity = |j: usize| self.velocities[self.at(j)][c];
+                self.regressor(&mut g, 1, c, velocity, a, 1e-6);
             }
         }
         // The residual less the faults already known, `B F_w[(e_hat(t) - 1) f]`.
@@ -191,9 +181,7 @@ impl Detector {
         let mut rt = [[0.0; DOF]; MAX_SAMPLES];
         // The floor: the configured one, or what the measured noise puts in the
         // residual as the test sees it (see `noise`), whichever is larger.
-        let noise = self
-            .noise
-            .residual_variance(&self.vehicle, self.observer.estimate().pos[3]);
+        let noise = self.noise_variance();
         for c in 0..DOF {
             let x = std::array::from_fn(|j| rc[j][c]);
             let v = self.without_background(&x, &g, c);
@@ -360,4 +348,65 @@ pub(super) fn basis(n: usize, degree: usize) -> [[f64; 4]; MAX_SAMPLES] {
         }
     }
     q
+}
+
+impl Detector {
+    /// The onset candidates, as window samples (0 = oldest).
+    pub(super) fn onsets(&self) -> (usize, usize) {
+        let h = self.config.sample_period;
+        let n = self.window_len;
+        (
+            n.saturating_sub((self.config.max_lag / h).round() as usize + 1),
+            n.saturating_sub((self.config.min_lag / h).round() as usize + 1),
+        )
+    }
+
+    /// The ring slot of window sample `j` (0 = oldest) of the last `window_len`.
+    pub(super) fn at(&self, j: usize) -> usize {
+        (self.next_slot + MAX_SAMPLES - self.window_len + j) % MAX_SAMPLES
+    }
+
+    /// Column `r` of channel `c`'s regressors: `x(j)` through the observer's filter
+    /// (at rest at its first value), made orthonormal to the polynomial and the columns
+    /// before it; left zero when its part beyond them is under `min` per sample (the
+    /// unit of `x`).
+    fn regressor(
+        &self,
+        g: &mut Regressors,
+        r: usize,
+        c: usize,
+        x: impl Fn(usize) -> f64,
+        a: f64,
+        min: f64,
+    ) {
+        let n = self.window_len;
+        let mut col = [0.0; MAX_SAMPLES];
+        let mut filter = Filter3::steady(x(0));
+        for (j, v) in col.iter_mut().enumerate().take(n) {
+            *v = filter.push(x(j), a);
+        }
+        let mut p = [0.0; 4];
+        let mut q = [0.0; 2];
+        for j in 0..n {
+            for (m, pm) in p.iter_mut().enumerate() {
+                *pm += self.background_basis[j][m] * col[j];
+            }
+            for (k, qk) in q.iter_mut().enumerate().take(r) {
+                *qk += g[k][j][c] * col[j];
+            }
+        }
+        let mut norm = 0.0;
+        for j in 0..n {
+            col[j] -= (0..4)
+                .map(|m| self.background_basis[j][m] * p[m])
+                .sum::<f64>()
+                + (0..r).map(|k| g[k][j][c] * q[k]).sum::<f64>();
+            norm += col[j] * col[j];
+        }
+        if norm.sqrt() > min * (n as f64).sqrt() {
+            for j in 0..n {
+                g[r][j][c] = col[j] / norm.sqrt();
+            }
+        }
+    }
 }

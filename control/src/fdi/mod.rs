@@ -40,6 +40,13 @@
 //! tests, when its onset is `max_lag` old (the estimate then rests on the longest
 //! stretch after it).
 //!
+//! # On the sensor suite: the IMU's residual
+//! Flying on a navigator's fused pose, which steps at every fusion, the residual is
+//! built from the IMU's sample given with each step ([`Detector::sense`]) instead:
+//! `F_w[a - n - u]`, the same quantity through the same filter, its noise floor the
+//! IMU's, and the velocity through the filter a further regressor of the background
+//! (the drag's slope in a current); see `inertial`.
+//!
 //! # The noise of the measurement
 //! The observer's disturbance estimate amplifies position noise roughly as `w^3` (its
 //! variance per sample is `(3/16) sigma^2 h w^5` for white noise of variance `sigma^2`
@@ -108,6 +115,8 @@ mod decide;
 mod diagnosis;
 mod glr;
 mod guard;
+mod inertial;
+mod inertial_noise;
 mod known;
 mod noise;
 mod probe;
@@ -115,33 +124,21 @@ mod share;
 
 pub use config::FdiConfig;
 use decide::Candidate;
+pub use decide::Test;
 pub use diagnosis::{Diagnosis, Kind, names};
 use glr::{Filter3, basis};
+pub use inertial::Inertial;
 pub use probe::Probe;
 
 /// Largest window (samples).
 pub const MAX_SAMPLES: usize = 128;
 
-/// The best explanation found in the last test (for telemetry and tuning).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Test {
-    /// Largest statistic over thrusters and onsets.
-    pub statistic: f64,
-    /// Its thruster (0-based).
-    pub thruster: usize,
-    /// Its effectiveness change.
-    pub change: f64,
-    /// Its onset (s).
-    pub onset: f64,
-    /// The best statistic of a thruster outside the best one's group.
-    pub runner_up: f64,
-    /// The newest residual (body wrench, N and N m).
-    pub residual: [f64; DOF],
-    /// The residual scale the test used per channel (N, N, N, N m).
-    pub scale: [f64; DOF],
-    /// Of which the measured noise's part (N, N, N, N m), see `noise`.
-    pub noise_scale: [f64; DOF],
-}
+/// Per channel, the background's regressors beside the polynomial, each made
+/// orthonormal to the polynomial and to the ones before it (zero when it adds
+/// nothing): `[0]` the told wrench through the observer's filter (the model-error
+/// term), `[1]` on the inertial residual the velocity through it (the disturbance's
+/// slope against the velocity, `inertial`), zero on the pose's.
+type Regressors = [[[f64; DOF]; MAX_SAMPLES]; 2];
 
 /// The detector.
 ///
@@ -172,6 +169,18 @@ pub struct Detector {
     observer: Observer,
     /// The measurement noise, estimated online.
     noise: noise::Noise,
+    /// The residual from the IMU (`inertial`), in use while each step brings a sample.
+    inertial: inertial::Residual,
+    /// The IMU's sample for the next step ([`Detector::sense`]).
+    pending_inertial: Option<Inertial>,
+    /// Whether the residual in the window is the inertial one.
+    inertial_in_use: bool,
+    /// Ring: the inertial residual's velocity, body frame (m/s, rad/s; zero on the
+    /// pose's).
+    velocities: [[f64; DOF]; MAX_SAMPLES],
+    /// The thrusters at a limit in the last allocation (bit mask), and per ring slot.
+    saturated_now: u8,
+    saturation: [u8; MAX_SAMPLES],
     /// An allocator for the guard's check that the thrusters left can hold station.
     allocator: crate::alloc::Allocator,
     /// The last loss declared or refused: when (s) and the thrusters it named, with
@@ -271,6 +280,12 @@ impl Detector {
             vehicle,
             observer: Observer::new(vehicle, Bandwidth::Fixed(cfg.observer_bandwidth)),
             noise: noise::Noise::new(),
+            inertial: inertial::Residual::default(),
+            pending_inertial: None,
+            inertial_in_use: false,
+            velocities: [[0.0; DOF]; MAX_SAMPLES],
+            saturated_now: 0,
+            saturation: [0; MAX_SAMPLES],
             allocator: crate::alloc::Allocator::new(frame),
             last_loss: None,
             commanded_thrust: Vector6::zeros(),
@@ -302,31 +317,6 @@ impl Detector {
         det.background_basis = basis(n, cfg.degree);
         det.update_probe();
         det
-    }
-
-    /// Changes the statistic that declares a change.
-    pub fn set_threshold(&mut self, threshold: f64) {
-        self.config.threshold = threshold;
-    }
-
-    /// The settings.
-    pub fn config(&self) -> &FdiConfig {
-        &self.config
-    }
-
-    /// Thrusters that cannot be told apart from thruster `k` (bit mask).
-    pub fn group(&self, k: usize) -> u8 {
-        self.groups[k]
-    }
-
-    /// The effectiveness believed for each thruster (0..1).
-    pub fn effectiveness(&self) -> &Vector6 {
-        &self.belief
-    }
-
-    /// The last test's best explanation.
-    pub fn last_test(&self) -> &Test {
-        &self.last_test
     }
 
     /// Back to all healthy (an operator's reset), the observer and the window kept:
@@ -367,41 +357,82 @@ impl Detector {
         self.commanded_thrust = *thrust;
     }
 
+    /// The IMU's sample for the next [`Detector::step`]: that step's residual is the
+    /// inertial one (`inertial`), not the diagnostic observer's. A step without a
+    /// sample takes the observer's; each change of residual restarts the window.
+    pub fn sense(&mut self, s: &Inertial) {
+        self.pending_inertial = Some(*s);
+    }
+
     /// Takes in the measurement `y` (m, rad) at vehicle time `t` (s), `dt` (s) after
     /// the previous one; tests when a sample is due.
     ///
     /// The diagnostic observer is told the wrench of healthy thrusters (`B f`, the
     /// thrusts with their lag): its residual holds every fault, known or not, as
-    /// `(e_k - 1) f_k B_k`; the known part is taken out at test time.
+    /// `(e_k - 1) f_k B_k`; the known part is taken out at test time. With an IMU
+    /// sample ([`Detector::sense`]) the residual is the inertial one, which holds the
+    /// same.
     pub fn step(&mut self, t: f64, y: &Vector4, dt: f64) {
         self.now = t;
         // The thrust the thrusters produced over the last `dt` (commanded after the
-        // previous measurement) follows the command with their lag.
+        // previous measurement) follows the command with their lag: its value at the
+        // end of the interval, and its mean over it (what an IMU sample, a mean
+        // acceleration over the interval, saw).
+        let mut mean_thrust = Vector6::zeros();
         for k in 0..THRUSTERS {
-            let tc = self.time_constant[k];
-            let a = if tc > 0.0 {
-                1.0 - (-dt / tc).exp()
+            let (tc, c, f0) = (
+                self.time_constant[k],
+                self.commanded_thrust[k],
+                self.lagged_thrust[k],
+            );
+            let (a, mean) = if tc > 0.0 && dt > 0.0 {
+                let a = 1.0 - (-dt / tc).exp();
+                (a, c + (f0 - c) * tc / dt * a)
             } else {
-                1.0
+                (1.0, c)
             };
-            self.lagged_thrust[k] += a * (self.commanded_thrust[k] - self.lagged_thrust[k]);
+            self.lagged_thrust[k] += a * (c - f0);
+            mean_thrust[k] = mean;
         }
-        let psi = self.observer.estimate().pos[3];
+        let sample = self.pending_inertial.take();
+        if sample.is_some() != self.inertial_in_use {
+            self.inertial_in_use = sample.is_some();
+            self.inertial.reset();
+            if self.next_sample != f64::NEG_INFINITY {
+                self.restart_window(t);
+            }
+        }
+        let psi = match sample {
+            Some(_) => y[3],
+            None => self.observer.estimate().pos[3],
+        };
         let body = self.effectiveness_matrix * self.lagged_thrust;
         let earth = model::body_to_earth(psi, &body);
         let u = self.vehicle.earth_accel_of_force(psi, &earth);
         self.observer.update(y, &u, dt);
-        self.noise.push(y, dt, self.config.noise_time);
+        let inertial = sample.map(|s| {
+            let a = (-self.config.observer_bandwidth * dt).exp();
+            let mean = model::body_to_earth(psi, &(self.effectiveness_matrix * mean_thrust));
+            let u = self.vehicle.earth_accel_of_force(psi, &mean);
+            let time = self.config.noise_time;
+            self.inertial.push(&self.vehicle, &s, psi, &u, dt, a, time)
+        });
+        // The noise of the residual in use: the pose's (a fused pose's third
+        // differences are its fusions' steps, not the inertial residual's noise) or
+        // the IMU's.
         let (first, last) = self.onsets();
-        self.noise.update_gain(
+        let (w, h, n, q) = (
             self.config.observer_bandwidth,
-            dt,
             self.config.sample_period,
             self.window_len,
             &self.background_basis,
-            first,
-            last,
         );
+        if inertial.is_none() {
+            self.noise.push(y, dt, self.config.noise_time);
+            self.noise.update_gain(w, dt, h, n, q, first, last);
+        } else {
+            self.inertial.noise.update_gain(w, dt, h, n, q, first, last);
+        }
         if t < self.next_sample {
             return;
         }
@@ -411,9 +442,11 @@ impl Detector {
         }
         self.next_sample += self.config.sample_period;
         let est = self.observer.estimate();
-        let earth = self
-            .vehicle
-            .earth_force_of_accel(est.pos[3], &est.disturbance);
+        let (disturbance, psi) = match inertial {
+            Some(d) => (d, y[3]),
+            None => (est.disturbance, est.pos[3]),
+        };
+        let earth = self.vehicle.earth_force_of_accel(psi, &disturbance);
         let body = earth_to_body(y[3], &earth);
         // The wrench the observer was told (healthy thrusters): a model error, a wrong
         // mass above all, scales what the observer is told, so this is its regressor,
@@ -438,45 +471,19 @@ impl Detector {
             }
         }
         self.sample_times[i] = t;
+        self.saturation[i] = self.saturated_now;
+        let v = match inertial {
+            Some(_) => earth_to_body(y[3], &self.inertial.velocity()),
+            None => Vector4::zeros(),
+        };
+        self.velocities[i] = v.into();
         self.next_slot = (i + 1) % MAX_SAMPLES;
         self.buffered = (self.buffered + 1).min(MAX_SAMPLES);
-        if self.buffered >= self.window_len && t >= self.test_after + self.config.window {
+        if self.buffered >= self.window_len
+            && t >= self.test_after + self.config.window
+            && !self.baseline_saturated()
+        {
             self.test(t);
         }
-    }
-
-    /// The onset candidates, as window samples (0 = oldest).
-    fn onsets(&self) -> (usize, usize) {
-        let h = self.config.sample_period;
-        let n = self.window_len;
-        (
-            n.saturating_sub((self.config.max_lag / h).round() as usize + 1),
-            n.saturating_sub((self.config.min_lag / h).round() as usize + 1),
-        )
-    }
-
-    /// The measurement noise estimated so far (m, m, m, rad).
-    pub fn noise_sigma(&self) -> Vector4 {
-        self.noise.sigma()
-    }
-
-    /// The residual scale of the last test per channel (N, N, N, N m): the larger of
-    /// the floor (configured, or from the measured noise) and the learned scale.
-    pub fn residual_scale(&self) -> Vector4 {
-        self.channel_weight
-            .map(|w| if w > 0.0 { w.recip().sqrt() } else { 0.0 })
-    }
-
-    /// What the measured noise puts in the residual as the test sees it, per channel
-    /// (N, N, N, N m), at the observer's heading.
-    pub fn noise_scale(&self) -> Vector4 {
-        self.noise
-            .residual_variance(&self.vehicle, self.observer.estimate().pos[3])
-            .map(f64::sqrt)
-    }
-
-    /// The ring slot of window sample `j` (0 = oldest) of the last `window_len`.
-    fn at(&self, j: usize) -> usize {
-        (self.next_slot + MAX_SAMPLES - self.window_len + j) % MAX_SAMPLES
     }
 }

@@ -44,7 +44,7 @@ use super::glr::Filter3;
 use crate::eso::gains;
 
 /// Longest impulse response computed (observer steps).
-const MAX_IMPULSE: usize = 4096;
+pub(super) const MAX_IMPULSE: usize = 4096;
 
 /// The online estimate of the measurement noise.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -164,8 +164,7 @@ fn gain(
     // drift model is slow beside `w`): predict with the exact chain of integrators,
     // correct with the current-estimator gains.
     let [l1, l2, l3] = gains(w, dt);
-    let len = ((40.0 / (w * dt)).ceil() as usize + n * (period / dt).ceil() as usize)
-        .clamp(8, MAX_IMPULSE);
+    let len = impulse_len(w, dt, period, n);
     let mut h = [0.0; MAX_IMPULSE];
     let (mut p, mut v, mut d) = (0.0, 0.0, 0.0);
     for k in 0..len {
@@ -177,6 +176,30 @@ fn gain(
         d += l3 * innov;
         h[k] = d;
     }
+    projected_gain(&h[..len], w, dt, period, n, q, first, last)
+}
+
+/// Steps of an impulse response long enough for the window and the filter's tail.
+pub(super) fn impulse_len(w: f64, dt: f64, period: f64, n: usize) -> usize {
+    ((40.0 / (w * dt)).ceil() as usize + n * (period / dt).ceil() as usize).clamp(8, MAX_IMPULSE)
+}
+
+/// The largest, over the onsets `first..=last`, of `(P u)' R (P u) / (P u)' (P u)`
+/// for a step through the test's filter, `R` the autocovariance of white noise of
+/// unit variance per step `dt` (s) through the impulse response `h` (see the module
+/// header), test samples `period` (s) apart, `n` of them, background basis `q`.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn projected_gain(
+    h: &[f64],
+    w: f64,
+    dt: f64,
+    period: f64,
+    n: usize,
+    q: &[[f64; 4]; MAX_SAMPLES],
+    first: usize,
+    last: usize,
+) -> f64 {
+    let len = h.len();
     // Autocovariance at the test's lags.
     let s = ((period / dt).round() as usize).max(1);
     let mut r = [0.0; MAX_SAMPLES];
@@ -216,6 +239,37 @@ fn gain(
         best = best.max(uru / uu);
     }
     best
+}
+
+impl super::Detector {
+    /// The measurement noise estimated so far (m, m, m, rad).
+    pub fn noise_sigma(&self) -> Vector4 {
+        self.noise.sigma()
+    }
+
+    /// The residual scale of the last test per channel (N, N, N, N m): the larger of
+    /// the floor (configured, or from the measured noise) and the learned scale.
+    pub fn residual_scale(&self) -> Vector4 {
+        self.channel_weight
+            .map(|w| if w > 0.0 { w.recip().sqrt() } else { 0.0 })
+    }
+
+    /// What the measured noise puts in the residual as the test sees it, per channel
+    /// (N, N, N, N m), at the observer's heading: the pose's, or on the inertial
+    /// residual the IMU's (`inertial_noise`).
+    pub fn noise_scale(&self) -> Vector4 {
+        self.noise_variance().map(f64::sqrt)
+    }
+
+    /// The square of [`Detector::noise_scale`] (N^2, N^2, N^2, (N m)^2).
+    pub(super) fn noise_variance(&self) -> Vector4 {
+        let psi = self.observer.estimate().pos[3];
+        if self.inertial_in_use {
+            self.inertial.noise.residual_variance(&self.vehicle, psi)
+        } else {
+            self.noise.residual_variance(&self.vehicle, psi)
+        }
+    }
 }
 
 #[cfg(test)]

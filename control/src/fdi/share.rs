@@ -48,12 +48,12 @@ impl Detector {
     }
 
     /// The share test over the window: `rt` is the residual without its background,
-    /// `g` the model-error regressor (orthonormal to the polynomial), as in the change
-    /// test.
+    /// `g` the background's regressors (orthonormal to the polynomial), as in the
+    /// change test.
     pub(super) fn share_test(
         &self,
         rt: &[[f64; DOF]; MAX_SAMPLES],
-        g: &[[f64; DOF]; MAX_SAMPLES],
+        g: &super::Regressors,
     ) -> Option<Share> {
         let n = self.window_len;
         let mut best: Option<Share> = None;

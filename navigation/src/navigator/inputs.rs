@@ -16,6 +16,8 @@ impl Navigator {
     /// One IMU sample: attitude, then the depth and horizontal propagation.
     pub fn handle_imu(&mut self, s: &Imu, now: f64) -> Verdict {
         let l = self.cfg.limits;
+        // A refused sample leaves no acceleration behind.
+        self.accel = None;
         let values = [
             s.gyro[0], s.gyro[1], s.gyro[2], s.accel[0], s.accel[1], s.accel[2],
         ];
@@ -83,6 +85,7 @@ impl Navigator {
         } else {
             (0.0, [0.0; 2])
         };
+        self.accel = (self.ahrs.aligned() && !clipped).then_some([a_ne[0], a_ne[1], a_down]);
         self.depth
             .predict(s.t, a_down, clip_q, l.imu_max_gap, &self.cfg.depth);
         if self.horizontal.started() {

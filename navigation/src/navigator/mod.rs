@@ -44,6 +44,8 @@ pub struct Navigator {
     /// Last accepted IMU sample and its heading.
     t_imu: Option<f64>,
     psi_prev: f64,
+    /// The last IMU sample's earth-frame acceleration (m/s^2; see `Estimate::accel`).
+    accel: Option<[f64; 3]>,
     t_pressure: Option<f64>,
     t_dvl: Option<f64>,
     /// Time of validity of the last accepted fix.
@@ -80,6 +82,7 @@ impl Navigator {
             last_t: [f64::NEG_INFINITY; 5],
             t_imu: None,
             psi_prev: 0.0,
+            accel: None,
             t_pressure: None,
             t_dvl: None,
             t_fix: None,

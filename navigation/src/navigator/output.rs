@@ -31,6 +31,12 @@ pub struct Estimate {
     pub roll: f64,
     /// Pitch (rad).
     pub pitch: f64,
+    /// The last IMU sample's acceleration in the earth frame `[north, east, down]`
+    /// (m/s^2): its specific force turned by the attitude, gravity added. `None`
+    /// before the attitude is aligned and for a sample that clipped. The fault
+    /// detector's residual is built from it (`control::fdi::Inertial`): unlike the
+    /// fused pose it does not step at a fusion.
+    pub accel: Option<[f64; 3]>,
     /// Health flags at `t`.
     pub health: Health,
 }
@@ -96,6 +102,7 @@ impl Navigator {
             nu: Vector4::new(x[2], x[3], w, body_r),
             roll,
             pitch,
+            accel: self.accel,
             health,
         }
     }

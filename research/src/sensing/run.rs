@@ -10,7 +10,7 @@ use plant_sim::sensors::SensorsConfig;
 use plant_sim::{Plant, Scenario, Sensor};
 
 use control::control_loop::{Detection, Manual};
-use control::fdi::{Diagnosis, FdiConfig};
+use control::fdi::{Diagnosis, FdiConfig, Inertial};
 use control::{ControlLoop, ControllerSpec};
 
 use super::chain::{Chain, ChainStats, Spike};
@@ -107,6 +107,10 @@ pub struct Figures {
     /// How long the vehicle waited, not flown, for the navigator to be ready before
     /// the run (s; realistic sensing).
     pub settle_s: f64,
+    /// The plant's time at the run's `t = 0` (s): the time it drifted while the
+    /// navigator settled ([`Settle::Drift`]; 0 otherwise). The scenario's faults are
+    /// on the plant's clock, the declarations on the run's.
+    pub plant_start: f64,
 }
 
 /// Longest the vehicle waits, not flown, for the navigator to be ready (s).
@@ -188,6 +192,7 @@ pub fn run(s: &Setup, reference: &dyn ReferenceSource) -> Figures {
         }
     };
     f.settle_s = settle_ticks as f64 * h;
+    f.plant_start = plant.time();
     for k in 0..n {
         let t = k as f64 * h;
         let truth = *plant.state();
@@ -209,6 +214,11 @@ pub fn run(s: &Setup, reference: &dyn ReferenceSource) -> Figures {
                         lp.correct(&d_pos, &d_vel);
                     }
                 }
+                // The fault detector's residual from the IMU, not the fused pose.
+                lp.sense(&Inertial {
+                    accel: e.accel,
+                    rates: e.eta_dot,
+                });
                 if t >= s.measure_from {
                     sig += e.eta_sigma[0].max(e.eta_sigma[1]);
                 }

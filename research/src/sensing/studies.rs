@@ -392,7 +392,8 @@ pub struct Detection {
 
 /// Reads a fault-study run.
 pub fn detection(job: &Job, f: &Figures) -> Detection {
-    let at = job.fault.map_or(f64::INFINITY, |x| x.2);
+    // The fault on the run's clock (the scenario's is the plant's).
+    let at = job.fault.map_or(f64::INFINITY, |x| x.2 - f.plant_start);
     let after: Vec<_> = f.diagnoses.iter().filter(|d| d.at >= at).collect();
     let isolated = after
         .iter()

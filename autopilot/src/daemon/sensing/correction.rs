@@ -1,7 +1,12 @@
-//! What a fusion changed in the estimate, for the observer: each fix, DVL velocity and
-//! pressure the navigator fuses moves its estimate now by a step that is a correction
-//! of the estimate's past, not motion of the vehicle.
+//! What the loop takes from the navigator beside the pose.
+//!
+//! * What a fusion changed in the estimate, for the observer: each fix, DVL velocity
+//!   and pressure the navigator fuses moves its estimate now by a step that is a
+//!   correction of the estimate's past, not motion of the vehicle.
+//! * The IMU's acceleration and rates at a tick, for the fault detector's inertial
+//!   residual (`control::fdi::Inertial`): the fused pose's steps are not in them.
 
+use control::fdi::Inertial;
 use model::Vector4;
 use navigation::{Estimate, Verdict};
 
@@ -46,5 +51,15 @@ impl Sensing {
     /// [`control::ControlLoop::correct`] before the next tick is flown.
     pub fn take_correction(&mut self) -> Option<Correction> {
         self.correction.take()
+    }
+
+    /// The latest tick's IMU acceleration (earth frame) and the navigator's rates, for
+    /// [`control::ControlLoop::sense`] before the tick is flown.
+    pub fn inertial(&self) -> Inertial {
+        let e = self.navigator.estimate(self.t);
+        Inertial {
+            accel: e.accel,
+            rates: e.eta_dot,
+        }
     }
 }
