@@ -33,7 +33,7 @@ pub use config::{
     AhrsConfig, DepthConfig, Environment, Error, FixTiming, HealthConfig, HorizontalConfig, Limits,
     NavConfig,
 };
-pub use navigator::{Estimate, MAX_TIME, Navigator};
+pub use navigator::{Correction, Estimate, MAX_TIME, Navigator};
 pub use quality::{
     Counters, Event, Health, Innovations, Kind, KindCounters, Quality, Reason, Verdict,
 };

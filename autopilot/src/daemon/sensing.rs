@@ -45,8 +45,8 @@ use navigation::{Fix, Kind, KindCounters, MAX_TIME, NavConfig, Navigator, Reason
 
 use super::config::{SensingSection, Source};
 use super::io::Measurement;
-pub use correction::Correction;
 use input::{DvlInput, FixInput, Part, SensorTick, WireRefusal};
+pub use navigation::Correction;
 pub use note::Note;
 use note::kind_name;
 use watch::Watch;
@@ -98,8 +98,6 @@ pub struct Sensing {
     source: Source,
     /// `[sensing] correct_observer`.
     correct_observer: bool,
-    /// The corrections fused and not taken yet (`correction.rs`).
-    correction: Option<Correction>,
     flying: Flying,
     pending: Option<Pending>,
     /// The navigator was healthy once since start (or the last restart).
@@ -154,7 +152,6 @@ impl Sensing {
             config,
             source: cfg.source,
             correct_observer: cfg.correct_observer,
-            correction: None,
             flying: initial(cfg.source),
             pending: None,
             ready: false,
@@ -296,11 +293,9 @@ impl Sensing {
             return self.wire_refuse(Kind::Dvl, r);
         }
         let now = self.now_for(s.t);
-        let before = self.navigator.estimate(now);
         let v = self.navigator.handle_dvl(&s, now);
         self.fed = true;
         self.verdict(Kind::Dvl, v);
-        self.fused(&before, now, v);
     }
 
     /// A GPS_INPUT, placed about `origin` (flat earth, `mission::Origin::to_local`).
@@ -337,7 +332,6 @@ impl Sensing {
             sigma: g.sigma,
         };
         let now = self.now_for(t_valid);
-        let before = self.navigator.estimate(now);
         let gap = self.watch.dead_reckoning().then(|| {
             let q = self.navigator.quality(now);
             q.since_fix.map_or(0.0, |a| a - (now - t_valid))
@@ -346,7 +340,10 @@ impl Sensing {
         self.fed = true;
         self.fix_glitch = v == Verdict::Refused(Reason::Innovation);
         self.verdict(Kind::Fix, v);
-        let Some(c) = self.fused(&before, now, v) else {
+        if !matches!(v, Verdict::Accepted | Verdict::Reacquired) {
+            return;
+        }
+        let Some(c) = self.navigator.last_correction() else {
             return;
         };
         if let Some(gap) = gap {
@@ -472,11 +469,9 @@ impl Sensing {
         match s.pressure {
             Part::Sample(p) => {
                 self.seen[Kind::Pressure as usize] = true;
-                let before = self.navigator.estimate(t);
                 let v = self.navigator.handle_pressure(&p, t);
                 self.fed = true;
                 self.verdict(Kind::Pressure, v);
-                self.fused(&before, t, v);
             }
             Part::Refused(r) => self.wire_refuse(Kind::Pressure, r),
             Part::Absent => {}

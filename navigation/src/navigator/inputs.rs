@@ -114,7 +114,14 @@ impl Navigator {
     }
 
     /// One pressure sample: depth `(p - p_atm) / (rho g)`, gated, stuck detection.
+    /// Fused, its change of the estimate waits in [`Navigator::take_correction`].
     pub fn handle_pressure(&mut self, s: &Pressure, now: f64) -> Verdict {
+        let before = self.estimate(now);
+        let v = self.fuse_pressure(s, now);
+        self.fused(&before, now, v)
+    }
+
+    fn fuse_pressure(&mut self, s: &Pressure, now: f64) -> Verdict {
         let d = self.cfg.depth;
         if let Err(r) = self.check_time_and_values(Kind::Pressure, s.t, now, &[s.pascal], d.max_age)
         {
@@ -151,8 +158,15 @@ impl Navigator {
     }
 
     /// One DVL sample: the body velocity levelled and expressed in the heading frame,
-    /// gated, fused at the current filter time.
+    /// gated, fused at the current filter time. Fused, its change of the estimate waits
+    /// in [`Navigator::take_correction`].
     pub fn handle_dvl(&mut self, s: &Dvl, now: f64) -> Verdict {
+        let before = self.estimate(now);
+        let v = self.fuse_dvl(s, now);
+        self.fused(&before, now, v)
+    }
+
+    fn fuse_dvl(&mut self, s: &Dvl, now: f64) -> Verdict {
         let h = self.cfg.horizontal;
         let values = s.vel_body.unwrap_or([0.0; 3]);
         if let Err(r) = self.check_time_and_values(Kind::Dvl, s.t, now, &values, h.dvl_max_age) {
@@ -197,8 +211,15 @@ impl Navigator {
     }
 
     /// One position fix, fused at its time of validity (or at arrival, if so
-    /// configured). Fixes must come in the order of their time of validity.
+    /// configured). Fixes must come in the order of their time of validity. Fused, its
+    /// change of the estimate now waits in [`Navigator::take_correction`].
     pub fn handle_fix(&mut self, s: &Fix, now: f64) -> Verdict {
+        let before = self.estimate(now);
+        let v = self.fuse_fix(s, now);
+        self.fused(&before, now, v)
+    }
+
+    fn fuse_fix(&mut self, s: &Fix, now: f64) -> Verdict {
         let h = self.cfg.horizontal;
         let l = self.cfg.limits;
         let values = [s.north, s.east, s.sigma];

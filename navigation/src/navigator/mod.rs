@@ -6,7 +6,7 @@
 mod inputs;
 mod output;
 
-pub use output::Estimate;
+pub use output::{Correction, Estimate};
 
 use std::collections::VecDeque;
 
@@ -46,6 +46,9 @@ pub struct Navigator {
     psi_prev: f64,
     /// The last IMU sample's earth-frame acceleration (m/s^2; see `Estimate::accel`).
     accel: Option<[f64; 3]>,
+    /// The corrections fused and not taken yet, and the last one.
+    correction: Option<Correction>,
+    last_correction: Option<Correction>,
     t_pressure: Option<f64>,
     t_dvl: Option<f64>,
     /// Time of validity of the last accepted fix.
@@ -83,6 +86,8 @@ impl Navigator {
             t_imu: None,
             psi_prev: 0.0,
             accel: None,
+            correction: None,
+            last_correction: None,
             t_pressure: None,
             t_dvl: None,
             t_fix: None,

@@ -4,7 +4,7 @@
 use model::Vector4;
 
 use super::Navigator;
-use crate::quality::Health;
+use crate::quality::{Health, Verdict};
 
 /// Variance reported for a quantity nothing has measured yet (m^2): 1 km 1-sigma.
 const UNKNOWN_VAR: f64 = 1e6;
@@ -41,19 +41,60 @@ pub struct Estimate {
     pub health: Health,
 }
 
+/// How fusions moved the estimate at one instant: a fix, a DVL velocity or a pressure
+/// fused corrects the estimate's past, so its step now is a correction, not motion.
+/// Earth frame, north, east and depth; the heading is left out (the attitude filter
+/// corrects it through its rates, never by a step at a fusion). The shape
+/// `control::ControlLoop::correct` takes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Correction {
+    /// Position change `[dn, de, dz, 0]` (m).
+    pub d_pos: Vector4,
+    /// Rate change `[dn_dot, de_dot, dz_dot, 0]` (m/s).
+    pub d_vel: Vector4,
+}
+
 impl Estimate {
-    /// How the estimate moved from `self` to `later` (the same instant before and
-    /// after a fix, a DVL velocity or a pressure was fused, say): `([dn, de, dz, 0],
-    /// [dn_dot, de_dot, dz_dot, 0])` (m, m/s), the shape `control::ControlLoop::correct`
-    /// takes. The heading is left out: the attitude filter corrects it through its
-    /// rates, never by a step at a fusion.
-    pub fn change(&self, later: &Estimate) -> (Vector4, Vector4) {
+    /// How the estimate moved from `self` to `later`, the same instant before and
+    /// after a fusion.
+    pub fn change(&self, later: &Estimate) -> Correction {
         let d = |a: &Vector4, b: &Vector4| Vector4::new(b[0] - a[0], b[1] - a[1], b[2] - a[2], 0.0);
-        (d(&self.eta, &later.eta), d(&self.eta_dot, &later.eta_dot))
+        Correction {
+            d_pos: d(&self.eta, &later.eta),
+            d_vel: d(&self.eta_dot, &later.eta_dot),
+        }
     }
 }
 
 impl Navigator {
+    /// The sum of the corrections fused since the last call (fixes, DVL velocities,
+    /// pressures), for the loop's observer before its next step.
+    pub fn take_correction(&mut self) -> Option<Correction> {
+        self.correction.take()
+    }
+
+    /// The correction of the last sample fused, whether taken or not.
+    pub fn last_correction(&self) -> Option<Correction> {
+        self.last_correction
+    }
+
+    /// After a sample's verdict `v` at `now`: fused, its change of the estimate since
+    /// `before` is added to the corrections not taken yet. Returns `v`.
+    pub(super) fn fused(&mut self, before: &Estimate, now: f64, v: Verdict) -> Verdict {
+        if matches!(v, Verdict::Accepted | Verdict::Reacquired) {
+            let c = before.change(&self.estimate(now));
+            self.last_correction = Some(c);
+            self.correction = Some(match self.correction {
+                Some(p) => Correction {
+                    d_pos: p.d_pos + c.d_pos,
+                    d_vel: p.d_vel + c.d_vel,
+                },
+                None => c,
+            });
+        }
+        v
+    }
+
     /// The estimate at `now` (s). Always finite.
     pub fn estimate(&self, now: f64) -> Estimate {
         let lim = self.cfg.limits;

@@ -50,8 +50,6 @@ pub struct Chain {
     /// much deeper, and the estimate is returned about the origin.
     datum: f64,
     stats: ChainStats,
-    /// What the fusions since the last `take_correction` changed (m, m/s).
-    correction: Option<(Vector4, Vector4)>,
 }
 
 /// The fix origin of a suite (the default origin when the table has none).
@@ -81,7 +79,6 @@ impl Chain {
             spike: None,
             datum: 0.0,
             stats: ChainStats::default(),
-            correction: None,
         }
     }
 
@@ -129,12 +126,10 @@ impl Chain {
                     t: d.time_usec as f64 * 1e-6,
                     vel_body: d.locked.then_some(d.velocity),
                 };
-                let before = self.nav.estimate(now);
                 let v = self.nav.handle_dvl(&sample, now);
                 if matches!(v, Verdict::Refused(_)) && d.locked {
                     s.dvl_refused += 1;
                 }
-                self.fused(&before, now, v);
             }
             Reading::Fix(f) => {
                 if !f.valid {
@@ -153,10 +148,8 @@ impl Chain {
                     east,
                     sigma: f.sigma,
                 };
-                let before = self.nav.estimate(now);
                 let v = self.nav.handle_fix(&fix, now);
                 counted(v, &mut s.fixes_refused, &mut s.reacquired);
-                self.fused(&before, now, v);
             }
             Reading::Hil(h) => {
                 let t = h.time_usec as f64 * 1e-6;
@@ -172,35 +165,20 @@ impl Chain {
                         t,
                         pascal: h.pressure_pa,
                     };
-                    let before = self.nav.estimate(now);
                     let v = self.nav.handle_pressure(&p, now);
                     if matches!(v, Verdict::Refused(_)) {
                         self.stats.pressure_refused += 1;
                     }
-                    self.fused(&before, now, v);
                 }
             }
         }
     }
 
-    /// After a sample's verdict `v` at `now`: when it was fused, its change of the
-    /// estimate since `before` is added to the corrections not taken yet.
-    fn fused(&mut self, before: &Estimate, now: f64, v: Verdict) {
-        if matches!(v, Verdict::Accepted | Verdict::Reacquired) {
-            let (p, v) = before.change(&self.nav.estimate(now));
-            let (dp, dv) = self
-                .correction
-                .get_or_insert((Vector4::zeros(), Vector4::zeros()));
-            *dp += p;
-            *dv += v;
-        }
-    }
-
     /// How the fixes, DVL velocities and pressures fused since the last call changed
-    /// the estimate (position and rate, north, east and depth; as the daemon's
-    /// `sensing::Correction`), for the loop's observers.
+    /// the estimate (`navigation::Navigator::take_correction`), for the loop's
+    /// observers: `(d_pos, d_vel)`.
     pub fn take_correction(&mut self) -> Option<(Vector4, Vector4)> {
-        self.correction.take()
+        self.nav.take_correction().map(|c| (c.d_pos, c.d_vel))
     }
 
     /// What the chain counted.
