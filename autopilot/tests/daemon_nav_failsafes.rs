@@ -34,19 +34,7 @@ fn no_fault_declared(r: &SensorRig) {
 /// Armed, 2 m deep in POSHOLD from about 16 s (the fault detector on, its default:
 /// on the sensor suite its residual is the IMU's).
 fn holding(s: &plant_sim::Scenario) -> SensorRig {
-    holding_glitched(s, None)
-}
-
-/// [`holding`] with the links' messages passed through `glitch`.
-fn holding_glitched(s: &plant_sim::Scenario, glitch: Option<sensing_rig::Glitch>) -> SensorRig {
-    let mut r = SensorRig::new(s, glitch);
-    r.run(4.0);
-    assert_eq!(r.arm_within(20.0), AckResult::Accepted, "{:?}", r.all_texts);
-    assert_eq!(r.mode(FlightMode::AltHold), AckResult::Accepted);
-    r.depth_setpoint(2.0);
-    r.run(10.0);
-    assert_eq!(r.mode(FlightMode::PosHold), AckResult::Accepted);
-    r
+    SensorRig::holding(s, None)
 }
 
 fn said(r: &SensorRig, s: &str) -> Option<String> {
@@ -283,7 +271,7 @@ fn out_of_order_stamps_are_refused_and_counted() {
         }
         _ => {}
     });
-    let mut r = holding_glitched(&s, Some(glitch));
+    let mut r = SensorRig::holding(&s, Some(glitch));
     let errs = run_until(&mut r, 60.0);
     let err_max = errs.iter().skip(3).map(|x| x.2).fold(0.0, f64::max);
     let report = r.ap.sensing_report();

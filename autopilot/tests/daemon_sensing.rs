@@ -200,13 +200,7 @@ fn a_thruster_loss_is_named_on_the_fused_estimate_and_nothing_before() {
     const FAULT_T: f64 = 35.0;
     let mut s = scenario("realistic_current.toml", false);
     s.faults = vec![plant_sim::fault::Fault::loss(2, 0.75, FAULT_T)];
-    let mut r = SensorRig::new(&s, None);
-    r.run(4.0);
-    assert_eq!(r.arm_within(20.0), AckResult::Accepted, "{:?}", r.all_texts);
-    assert_eq!(r.mode(FlightMode::AltHold), AckResult::Accepted);
-    r.depth_setpoint(2.0);
-    r.run(10.0);
-    assert_eq!(r.mode(FlightMode::PosHold), AckResult::Accepted);
+    let mut r = SensorRig::holding(&s, None);
     while r.truth_time() < FAULT_T - 0.01 {
         r.step();
     }

@@ -74,6 +74,19 @@ impl SensorRig {
         Self::with_source(s, "auto", glitch)
     }
 
+    /// [`SensorRig::new`] armed once the navigator is ready, ALT_HOLD 2 m deep for
+    /// 10 s, then POSHOLD: about 16 s in.
+    pub fn holding(s: &Scenario, glitch: Option<Glitch>) -> SensorRig {
+        let mut r = Self::new(s, glitch);
+        r.run(4.0);
+        assert_eq!(r.arm_within(20.0), AckResult::Accepted, "{:?}", r.all_texts);
+        assert_eq!(r.mode(FlightMode::AltHold), AckResult::Accepted);
+        r.depth_setpoint(2.0);
+        r.run(10.0);
+        assert_eq!(r.mode(FlightMode::PosHold), AckResult::Accepted);
+        r
+    }
+
     /// The shipped configuration with `[sensing] source` set.
     pub fn with_source(s: &Scenario, source: &str, glitch: Option<Glitch>) -> SensorRig {
         let path = config_dir().join("autopilot.toml");

@@ -23,9 +23,8 @@
 
 use model::{DOF, Vector4, Vehicle, earth_to_body};
 
-use super::MAX_SAMPLES;
 use super::glr::Filter3;
-use super::noise::{MAX_IMPULSE, impulse_len, projected_gain};
+use super::noise::{MAX_IMPULSE, Shape, gain_due, impulse_len, projected_gain};
 
 /// `E|dd| / sigma` for Gaussian white noise, a linear channel.
 fn linear_abs_per_sigma() -> f64 {
@@ -76,33 +75,22 @@ impl InertialNoise {
         self.last = None;
     }
 
-    /// The gains for filter bandwidth `w` (rad/s), step `dt` (s), test samples
-    /// `period` (s) apart, `n` of them, background basis `q`, onsets `first..=last`:
-    /// recomputed when the step changes by more than 1 %.
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn update_gain(
-        &mut self,
-        w: f64,
-        dt: f64,
-        period: f64,
-        n: usize,
-        q: &[[f64; 4]; MAX_SAMPLES],
-        first: usize,
-        last: usize,
-    ) {
-        if dt <= 0.0 || (self.gain_step > 0.0 && (dt / self.gain_step - 1.0).abs() <= 0.01) {
+    /// The gains at step `dt` (s) for the test's `shape`: recomputed when the step
+    /// changes by more than 1 %.
+    pub(super) fn update_gain(&mut self, dt: f64, shape: &Shape) {
+        if !gain_due(self.gain_step, dt) {
             return;
         }
         self.gain_step = dt;
-        let len = impulse_len(w, dt, period, n);
-        let a = (-w * dt).exp();
+        let len = impulse_len(shape.w, dt, shape.period, shape.n);
+        let a = (-shape.w * dt).exp();
         for (g, input) in self.gain.iter_mut().zip([[1.0, 0.0], [1.0, -1.0]]) {
             let mut f = Filter3::default();
             let mut h = [0.0; MAX_IMPULSE];
             for k in 0..len {
                 h[k] = f.push(if k < 2 { input[k] } else { 0.0 }, a);
             }
-            *g = projected_gain(&h[..len], w, dt, period, n, q, first, last);
+            *g = projected_gain(&h[..len], dt, shape);
         }
     }
 
@@ -175,7 +163,15 @@ mod tests {
         let s = m[3] * dt / yaw_abs_per_sigma();
         assert!((s / sr - 1.0).abs() < 0.1, "yaw: {s}");
         let q = super::super::glr::basis(60, 3);
-        noise.update_gain(30.0, dt, 0.005, 60, &q, 20, 49);
+        let shape = Shape {
+            w: 30.0,
+            period: 0.005,
+            n: 60,
+            q: &q,
+            first: 20,
+            last: 49,
+        };
+        noise.update_gain(dt, &shape);
         // Filtered white noise per sample: (3/16) h w per unit variance.
         let white = 3.0 / 16.0 * dt * 30.0;
         assert!(

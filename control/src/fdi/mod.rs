@@ -421,17 +421,19 @@ impl Detector {
         // differences are its fusions' steps, not the inertial residual's noise) or
         // the IMU's.
         let (first, last) = self.onsets();
-        let (w, h, n, q) = (
-            self.config.observer_bandwidth,
-            self.config.sample_period,
-            self.window_len,
-            &self.background_basis,
-        );
+        let shape = noise::Shape {
+            w: self.config.observer_bandwidth,
+            period: self.config.sample_period,
+            n: self.window_len,
+            q: &self.background_basis,
+            first,
+            last,
+        };
         if inertial.is_none() {
             self.noise.push(y, dt, self.config.noise_time);
-            self.noise.update_gain(w, dt, h, n, q, first, last);
+            self.noise.update_gain(dt, &shape);
         } else {
-            self.inertial.noise.update_gain(w, dt, h, n, q, first, last);
+            self.inertial.noise.update_gain(dt, &shape);
         }
         if t < self.next_sample {
             return;

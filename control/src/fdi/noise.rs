@@ -112,25 +112,13 @@ impl Noise {
         self.mean_abs_third_difference / abs_per_sigma()
     }
 
-    /// The variance factor `gain` for observer bandwidth `w` (rad/s) and step `dt` (s),
-    /// test samples `period` (s) apart, `n` of them, background basis `q`, onsets
-    /// `first..=last`: recomputed when the step changes by more than 1 %.
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn update_gain(
-        &mut self,
-        w: f64,
-        dt: f64,
-        period: f64,
-        n: usize,
-        q: &[[f64; 4]; MAX_SAMPLES],
-        first: usize,
-        last: usize,
-    ) {
-        if dt <= 0.0 || (self.gain_step > 0.0 && (dt / self.gain_step - 1.0).abs() <= 0.01) {
-            return;
+    /// The variance factor `gain` at step `dt` (s) for the test's `shape`:
+    /// recomputed when the step changes by more than 1 %.
+    pub(super) fn update_gain(&mut self, dt: f64, shape: &Shape) {
+        if gain_due(self.gain_step, dt) {
+            self.gain_step = dt;
+            self.gain = gain(dt, shape);
         }
-        self.gain_step = dt;
-        self.gain = gain(w, dt, period, n, q, first, last);
     }
 
     /// The residual's noise variance per channel (body frame, N^2 and (N m)^2) at
@@ -150,21 +138,33 @@ impl Noise {
     }
 }
 
+/// What a noise's variance along a change's time course depends on besides the step:
+/// the test filter's bandwidth `w` (rad/s), test samples `period` (s) apart, `n` of
+/// them, the background basis `q`, the onsets `first..=last` (window samples).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Shape<'a> {
+    pub w: f64,
+    pub period: f64,
+    pub n: usize,
+    pub q: &'a [[f64; 4]; MAX_SAMPLES],
+    pub first: usize,
+    pub last: usize,
+}
+
+/// Whether gains computed for the step `computed_for` (s; 0 = none yet) are to be
+/// recomputed at the step `dt` (s): when it changed by more than 1 %.
+pub(super) fn gain_due(computed_for: f64, dt: f64) -> bool {
+    dt > 0.0 && !(computed_for > 0.0 && (dt / computed_for - 1.0).abs() <= 0.01)
+}
+
 /// See [`Noise::update_gain`] and the module header.
-fn gain(
-    w: f64,
-    dt: f64,
-    period: f64,
-    n: usize,
-    q: &[[f64; 4]; MAX_SAMPLES],
-    first: usize,
-    last: usize,
-) -> f64 {
+fn gain(dt: f64, shape: &Shape) -> f64 {
+    let w = shape.w;
     // Impulse response of `x3_hat` to a unit measurement, the observer linearized (its
     // drift model is slow beside `w`): predict with the exact chain of integrators,
     // correct with the current-estimator gains.
     let [l1, l2, l3] = gains(w, dt);
-    let len = impulse_len(w, dt, period, n);
+    let len = impulse_len(w, dt, shape.period, shape.n);
     let mut h = [0.0; MAX_IMPULSE];
     let (mut p, mut v, mut d) = (0.0, 0.0, 0.0);
     for k in 0..len {
@@ -176,7 +176,7 @@ fn gain(
         d += l3 * innov;
         h[k] = d;
     }
-    projected_gain(&h[..len], w, dt, period, n, q, first, last)
+    projected_gain(&h[..len], dt, shape)
 }
 
 /// Steps of an impulse response long enough for the window and the filter's tail.
@@ -184,21 +184,19 @@ pub(super) fn impulse_len(w: f64, dt: f64, period: f64, n: usize) -> usize {
     ((40.0 / (w * dt)).ceil() as usize + n * (period / dt).ceil() as usize).clamp(8, MAX_IMPULSE)
 }
 
-/// The largest, over the onsets `first..=last`, of `(P u)' R (P u) / (P u)' (P u)`
-/// for a step through the test's filter, `R` the autocovariance of white noise of
-/// unit variance per step `dt` (s) through the impulse response `h` (see the module
-/// header), test samples `period` (s) apart, `n` of them, background basis `q`.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn projected_gain(
-    h: &[f64],
-    w: f64,
-    dt: f64,
-    period: f64,
-    n: usize,
-    q: &[[f64; 4]; MAX_SAMPLES],
-    first: usize,
-    last: usize,
-) -> f64 {
+/// The largest, over the onsets, of `(P u)' R (P u) / (P u)' (P u)` for a step
+/// through the test's filter, `R` the autocovariance of white noise of unit variance
+/// per step `dt` (s) through the impulse response `h` (see the module header), for the
+/// test's `shape`.
+pub(super) fn projected_gain(h: &[f64], dt: f64, shape: &Shape) -> f64 {
+    let Shape {
+        w,
+        period,
+        n,
+        q,
+        first,
+        last,
+    } = *shape;
     let len = h.len();
     // Autocovariance at the test's lags.
     let s = ((period / dt).round() as usize).max(1);
@@ -314,8 +312,16 @@ mod tests {
         // (3/16) h w^5 per sample; the test's correlated view is larger.
         let (w, dt) = (30.0, 1e-3);
         let q = super::super::glr::basis(60, 3);
-        let white = gain(w, dt, 5e-3, 60, &q, 0, 0);
-        let g = gain(w, dt, 5e-3, 60, &q, 19, 49);
+        let shape = |first, last| Shape {
+            w,
+            period: 5e-3,
+            n: 60,
+            q: &q,
+            first,
+            last,
+        };
+        let white = gain(dt, &shape(0, 0));
+        let g = gain(dt, &shape(19, 49));
         let continuous = 3.0 / 16.0 * dt * w.powi(5);
         println!("gain {g}, first-onset {white}, continuous per-sample {continuous}");
         assert!(g > 0.3 * continuous, "{g} against {continuous}");
