@@ -21,10 +21,10 @@
 // Index loops over samples mirror the equations.
 #![allow(clippy::needless_range_loop)]
 
-use model::{DOF, Vector4, Vehicle, earth_to_body};
+use model::{DOF, Vector4, Vehicle};
 
 use super::glr::Filter3;
-use super::noise::{MAX_IMPULSE, Shape, gain_due, impulse_len, projected_gain};
+use super::noise::{MAX_IMPULSE, Shape, body_variance, gain_due, impulse_len, projected_gain};
 
 /// `E|dd| / sigma` for Gaussian white noise, a linear channel.
 fn linear_abs_per_sigma() -> f64 {
@@ -110,17 +110,7 @@ impl InertialNoise {
     /// The residual's noise variance per channel (body frame, N^2 and (N m)^2) at
     /// heading `psi` (rad) for `vehicle`.
     pub(super) fn residual_variance(&self, vehicle: &Vehicle, psi: f64) -> Vector4 {
-        let s = self.earth_variance();
-        let mut v = Vector4::zeros();
-        for e in 0..DOF {
-            let mut unit = Vector4::zeros();
-            unit[e] = 1.0;
-            let col = earth_to_body(psi, &vehicle.earth_force_of_accel(psi, &unit));
-            for c in 0..DOF {
-                v[c] += col[c] * col[c] * s[e];
-            }
-        }
-        v
+        body_variance(vehicle, psi, &self.earth_variance())
     }
 }
 

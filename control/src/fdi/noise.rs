@@ -125,17 +125,24 @@ impl Noise {
     /// heading `psi` (rad) for `vehicle`: `gain sigma_y^2` through the inertia.
     pub(super) fn residual_variance(&self, vehicle: &Vehicle, psi: f64) -> Vector4 {
         let s = self.sigma();
-        let mut v = Vector4::zeros();
-        for e in 0..DOF {
-            let mut unit = Vector4::zeros();
-            unit[e] = 1.0;
-            let col = earth_to_body(psi, &vehicle.earth_force_of_accel(psi, &unit));
-            for c in 0..DOF {
-                v[c] += col[c] * col[c] * s[e] * s[e];
-            }
-        }
-        v * self.gain
+        body_variance(vehicle, psi, &s.component_mul(&s)) * self.gain
     }
+}
+
+/// Independent earth-frame noises of variance `earth` per channel ((m/s^2)^2,
+/// (rad/s^2)^2) as body-frame force variances (N^2, (N m)^2) at heading `psi` (rad),
+/// through the inertia of `vehicle`.
+pub(super) fn body_variance(vehicle: &Vehicle, psi: f64, earth: &Vector4) -> Vector4 {
+    let mut v = Vector4::zeros();
+    for e in 0..DOF {
+        let mut unit = Vector4::zeros();
+        unit[e] = 1.0;
+        let col = earth_to_body(psi, &vehicle.earth_force_of_accel(psi, &unit));
+        for c in 0..DOF {
+            v[c] += col[c] * col[c] * earth[e];
+        }
+    }
+    v
 }
 
 /// What a noise's variance along a change's time course depends on besides the step:
