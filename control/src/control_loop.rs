@@ -225,10 +225,10 @@ impl ControlLoop {
     /// pressure fused): the measurements were off by `d_pos` (m, rad) growing at
     /// `d_vel` (m/s, rad/s). The observer's state and the law's filter take the
     /// correction ([`crate::eso::Observer::correct`], [`crate::dsc::Dsc::correct`]), so
-    /// the disturbance estimate does not see it. The fault detector does not take it:
-    /// its observer sees the fused estimate's steps, and its noise estimate with them
-    /// (docs/fault-detection.md, "Fed a fused estimate"). Call it between steps, with
-    /// the estimate's change across the fusions at the same time.
+    /// the disturbance estimate does not see it. The fault detector needs none: given
+    /// the IMU's sample ([`ControlLoop::sense`]), its residual is the IMU's, which no
+    /// fusion moves (docs/fault-detection.md, "On the sensor suite"). Call it between
+    /// steps, with the estimate's change across the fusions at the same time.
     pub fn correct(&mut self, d_pos: &Vector4, d_vel: &Vector4) {
         self.controller.correct(d_pos, d_vel);
     }
