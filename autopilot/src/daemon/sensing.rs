@@ -40,6 +40,7 @@ pub mod watch;
 
 use std::time::Duration;
 
+use control::fdi::Inertial;
 use mission::Origin;
 use navigation::{Fix, Kind, KindCounters, MAX_TIME, NavConfig, Navigator, Reason, Verdict};
 
@@ -122,6 +123,8 @@ pub struct Sensing {
     mag_fused_at: f64,
     fix_glitch: bool,
     ticks_flown: u64,
+    /// The IMU's part of the last tick flown (`correction.rs`).
+    flown_inertial: Option<Inertial>,
     ticks_held: u64,
     odometry_not_flown: u64,
     notes: [Option<Note>; 8],
@@ -168,6 +171,7 @@ impl Sensing {
             mag_fused_at: f64::NEG_INFINITY,
             fix_glitch: false,
             ticks_flown: 0,
+            flown_inertial: None,
             ticks_held: 0,
             odometry_not_flown: 0,
             notes: [None; 8],
@@ -253,6 +257,10 @@ impl Sensing {
         }
         self.watch_tick(&e);
         self.ticks_flown += 1;
+        self.flown_inertial = Some(Inertial {
+            accel: e.accel,
+            rates: e.eta_dot,
+        });
         Tick::Fly(Measurement {
             time_usec,
             pos: [e.eta[0], e.eta[1], e.eta[2]],

@@ -109,7 +109,9 @@ impl Autopilot {
         self.navigation_failsafes();
         match tick {
             Tick::Fly(m) => {
-                self.nav.sense(&self.sensing.inertial());
+                if let Some(imu) = self.sensing.inertial() {
+                    self.nav.sense(&imu);
+                }
                 self.fly(&m, now, clock)
             }
             Tick::Hold => {
@@ -127,7 +129,9 @@ impl Autopilot {
         self.navigation_failsafes();
         match tick {
             Tick::Fly(m) => {
-                self.nav.sense(&self.sensing.inertial());
+                if let Some(imu) = self.sensing.inertial() {
+                    self.nav.sense(&imu);
+                }
                 self.fly(&m, now, Clock::Measurement)
             }
             _ => self.nav.hold_answer(time_usec),

@@ -154,8 +154,8 @@ impl Detector {
         let a = (-self.config.observer_bandwidth * h).exp();
         // Per channel, the background: a polynomial in time (`degree`), and the applied
         // wrench seen through the observer (a model error, a wrong mass above all, shows
-        // as a residual proportional to it, abrupt when the command is). `g[j][c]` is
-        // the latter made orthonormal to the polynomial (zero when it adds nothing).
+        // as a residual proportional to it, abrupt when the command is), and on the
+        // inertial residual the velocity through it: `Regressors`.
         let mut g: Regressors = [[[0.0; DOF]; MAX_SAMPLES]; 2];
         for c in 0..DOF {
             let told = |j: usize| self.told_wrenches[self.at(j)][c];

@@ -24,7 +24,9 @@
 use model::{DOF, Vector4, Vehicle};
 
 use super::glr::Filter3;
-use super::noise::{MAX_IMPULSE, Shape, body_variance, gain_due, impulse_len, projected_gain};
+use super::noise::{
+    MAX_IMPULSE, Shape, body_variance, clipped_average, gain_due, impulse_len, projected_gain,
+};
 
 /// `E|dd| / sigma` for Gaussian white noise, a linear channel.
 fn linear_abs_per_sigma() -> f64 {
@@ -63,7 +65,7 @@ impl InertialNoise {
                 *m = if *m == 0.0 {
                     v
                 } else {
-                    *m + k * (v.min(4.0 * *m) - *m)
+                    clipped_average(*m, v, k)
                 };
             }
         }

@@ -95,11 +95,11 @@ impl Noise {
             let k = (dt / time.max(dt)).min(1.0);
             for i in 0..DOF {
                 let v = d3[i].abs();
+                let m = self.mean_abs_third_difference[i];
                 self.mean_abs_third_difference[i] = if self.samples_seen == 3 {
                     v
                 } else {
-                    let v = v.min(4.0 * self.mean_abs_third_difference[i].max(1e-15));
-                    self.mean_abs_third_difference[i] + k * (v - self.mean_abs_third_difference[i])
+                    clipped_average(m, v, k)
                 };
             }
         }
@@ -127,6 +127,13 @@ impl Noise {
         let s = self.sigma();
         body_variance(vehicle, psi, &s.component_mul(&s)) * self.gain
     }
+}
+
+/// The exponential average `mean` of sizes taken in with the next size `v` at weight
+/// `k`, `v` clipped at four times the average (a jump is not noise).
+pub(super) fn clipped_average(mean: f64, v: f64, k: f64) -> f64 {
+    let v = v.min(4.0 * mean.max(1e-15));
+    mean + k * (v - mean)
 }
 
 /// Independent earth-frame noises of variance `earth` per channel ((m/s^2)^2,

@@ -6,7 +6,7 @@
 //! `navigation::Navigator`, and the estimate at the tick returned for the control loop.
 
 use model::{State, Vector4};
-use navigation::{Dvl, Estimate, Fix, Imu, NavConfig, Navigator, Pressure, Verdict};
+use navigation::{Correction, Dvl, Estimate, Fix, Imu, NavConfig, Navigator, Pressure, Verdict};
 use plant_sim::sensors::fix::to_local;
 use plant_sim::sensors::{Reading, Rig, SensorsConfig};
 
@@ -176,9 +176,9 @@ impl Chain {
 
     /// How the fixes, DVL velocities and pressures fused since the last call changed
     /// the estimate (`navigation::Navigator::take_correction`), for the loop's
-    /// observers: `(d_pos, d_vel)`.
-    pub fn take_correction(&mut self) -> Option<(Vector4, Vector4)> {
-        self.nav.take_correction().map(|c| (c.d_pos, c.d_vel))
+    /// observers.
+    pub fn take_correction(&mut self) -> Option<Correction> {
+        self.nav.take_correction()
     }
 
     /// What the chain counted.

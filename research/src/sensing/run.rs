@@ -209,9 +209,9 @@ pub fn run(s: &Setup, reference: &dyn ReferenceSource) -> Figures {
                         p.mean_acceleration()
                     }
                 });
-                if let Some((d_pos, d_vel)) = c.take_correction() {
+                if let Some(fused) = c.take_correction() {
                     if s.correct_observer {
-                        lp.correct(&d_pos, &d_vel);
+                        lp.correct(&fused.d_pos, &fused.d_vel);
                     }
                 }
                 // The fault detector's residual from the IMU, not the fused pose.

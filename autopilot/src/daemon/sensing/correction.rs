@@ -18,13 +18,10 @@ impl Sensing {
         self.navigator.take_correction()
     }
 
-    /// The latest tick's IMU acceleration (earth frame) and the navigator's rates, for
-    /// [`control::ControlLoop::sense`] before the tick is flown.
-    pub fn inertial(&self) -> Inertial {
-        let e = self.navigator.estimate(self.t);
-        Inertial {
-            accel: e.accel,
-            rates: e.eta_dot,
-        }
+    /// The IMU acceleration (earth frame) and the navigator's rates of the last tick
+    /// flown ([`Tick::Fly`](super::Tick::Fly)), from the estimate it was flown on, for
+    /// [`control::ControlLoop::sense`] before it is flown; `None` before the first.
+    pub fn inertial(&self) -> Option<Inertial> {
+        self.flown_inertial
     }
 }
