@@ -194,7 +194,12 @@ fn every_key_of_the_shipped_files_is_declared() {
     {
         let mut ks = Vec::new();
         keys(c, "", &mut ks);
-        for k in ks.iter().filter(|k| *k != "name" && !k.ends_with("kind")) {
+        // The keys that choose a scheme's form, as `kind` does, are not numbers to tune:
+        // the observer's `rate` and `lag` and the law's `position`.
+        let form = |k: &str| {
+            ["kind", "rate", "lag", "position"].contains(&k.rsplit('.').next().unwrap_or(k))
+        };
+        for k in ks.iter().filter(|k| *k != "name" && !form(k)) {
             assert!(
                 has(Home::Controller(i), k),
                 "controllers.toml: controller[{i}].{k}"
@@ -404,7 +409,7 @@ fn out_of_range_values_are_refused_by_the_check_and_by_param_set() {
     }
     for (id, v) in [
         ("CTRL_SCHEME", -1.0),
-        ("CTRL_SCHEME", 5.0),
+        ("CTRL_SCHEME", 6.0),
         ("FD_RESET", 2.0),
     ] {
         let was = params.get(&settings, params.index_of(id).unwrap());

@@ -1,9 +1,9 @@
 //! One step of the control loop (`control::ControlLoop`) flying FADSC+FAESO on four
 //! channels: fuzzy bandwidth and rho, observer update with the nominal model f(x_hat),
 //! control law, thruster allocation; with the fault detector too; and one test of the
-//! detector alone; FADSC+RFAESO, the rate-extended observer (issue 13's target: at
-//! most 1.5 times FADSC+FAESO's step). Target (issue 2): median <= 1 us for the step
-//! without the detector.
+//! detector alone; FADSC+RFAESO, the rate-extended observer, and FADSC+NRESO, the
+//! daemon's default (issue 13's target: at most 1.5 times FADSC+FAESO's step). Target
+//! (issue 2): median <= 1 us for the step without the detector.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -48,7 +48,7 @@ fn bench(c: &mut Criterion) {
         rfaeso.name = "FADSC+RFAESO".into();
         let mut all = specs.clone();
         all.push(rfaeso);
-        for name in ["FADSC+FAESO", "FADSC+RFAESO", "ASTSMC"] {
+        for name in ["FADSC+FAESO", "FADSC+RFAESO", "FADSC+NRESO", "ASTSMC"] {
             let spec = all.iter().find(|s| s.name == name).unwrap();
             // No detector: observer, law and allocation.
             let mut lp = ControlLoop::new(spec, vehicle, &frame, None);

@@ -281,6 +281,34 @@ fn share_of(achieved: &Vector4, given: &Vector4, level: &Vector4) -> Option<f64>
     ((0.0..=1.0).contains(&share) && (extra - level * share).amax() <= tol).then_some(share)
 }
 
+impl Allocator {
+    /// The largest force (N, N m) on each body axis alone that the allocation gives in
+    /// full, under the effectiveness in use: per axis the smaller of the positive and
+    /// the negative direction, found by bisection (40 halvings from the sum of every
+    /// thruster's limit: to 1e-12 of it). Not for the control step: 320 allocations.
+    pub fn pure_axis_capability(&self) -> Vector4 {
+        let bound = self.max_thrust.sum().max(-self.min_thrust.sum()) * self.nominal.amax();
+        Vector4::from_fn(|i, _| {
+            let mut side = [0.0f64; 2];
+            for (s, sign) in side.iter_mut().zip([1.0, -1.0]) {
+                let (mut lo, mut hi) = (0.0, bound);
+                for _ in 0..40 {
+                    let mid = 0.5 * (lo + hi);
+                    let mut tau = Vector4::zeros();
+                    tau[i] = sign * mid;
+                    if meets(&self.allocate(&tau), &tau) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                *s = lo;
+            }
+            side[0].min(side[1])
+        })
+    }
+}
+
 /// Whether `a` achieves `tau` (to 1e-6 of its size, plus 1 uN).
 #[inline]
 fn meets(a: &Allocation, tau: &Vector4) -> bool {

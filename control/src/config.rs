@@ -24,6 +24,10 @@ pub enum ObserverConfig {
         /// Also estimate the disturbance's rate (a fourth state; `eso.rs`).
         #[serde(default)]
         rate: bool,
+        /// The observer's input is the thrusters' lagged thrust (`lag.rs`), not the
+        /// wrench the allocation achieved.
+        #[serde(default)]
+        lag: bool,
     },
     /// Fuzzy adaptive ESO.
     Faeso {
@@ -36,7 +40,51 @@ pub enum ObserverConfig {
         /// Also estimate the disturbance's rate (a fourth state; `eso.rs`).
         #[serde(default)]
         rate: bool,
+        /// The observer's input is the thrusters' lagged thrust (`lag.rs`), not the
+        /// wrench the allocation achieved.
+        #[serde(default)]
+        lag: bool,
     },
+    /// ESO whose bandwidth follows the measured noise (`noise_level.rs`).
+    Noise {
+        /// Range of the bandwidth (rad/s): [w_min, w_max].
+        bandwidth: [f64; 2],
+        /// The share of the frame's capability on an axis the disturbance estimate's
+        /// noise may take (`noise_level.rs`).
+        share: f64,
+        /// Time constant of the noise estimate (s).
+        time: f64,
+        /// Also estimate the disturbance's rate (a fourth state; `eso.rs`).
+        #[serde(default)]
+        rate: bool,
+        /// The observer's input is the thrusters' lagged thrust (`lag.rs`), not the
+        /// wrench the allocation achieved.
+        #[serde(default)]
+        lag: bool,
+    },
+}
+
+impl ObserverConfig {
+    /// Whether the observer's input models the thrusters' lag.
+    pub fn lag(&self) -> bool {
+        match *self {
+            ObserverConfig::Leso { lag, .. }
+            | ObserverConfig::Faeso { lag, .. }
+            | ObserverConfig::Noise { lag, .. } => lag,
+        }
+    }
+}
+
+/// Which position the dynamic surface law's first surface is taken on.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Feedback {
+    /// The measurement `y`, as the paper's eq (19).
+    #[default]
+    Measurement,
+    /// The observer's position `x1_hat`: the measurement through the observer, whose
+    /// noise is the observer's bandwidth's share of it.
+    Estimate,
 }
 
 /// Filter section of the DSC law.
@@ -69,6 +117,9 @@ pub enum LawConfig {
         k2: [f64; 4],
         /// The filter of eq (21).
         filter: FilterConfig,
+        /// The position the first surface is taken on (the measurement by default).
+        #[serde(default)]
+        position: Feedback,
     },
     /// PD, eq (35).
     Pd {
@@ -140,6 +191,8 @@ pub enum LawSpec {
         k2: Vector4,
         /// Filter policy.
         filter: Filter,
+        /// The position the first surface is taken on.
+        feedback: Feedback,
     },
     /// PD.
     Pd {
@@ -170,6 +223,9 @@ pub struct ControllerSpec {
     pub observer: Bandwidth,
     /// The observer also estimates the disturbance's rate (a fourth state).
     pub observer_rate: bool,
+    /// The observer's input is the thrusters' lagged thrust ([`crate::lag`]) rather
+    /// than the wrench the allocation achieved.
+    pub observer_lag: bool,
     /// Law.
     pub law: LawSpec,
 }
@@ -197,12 +253,15 @@ impl ControllerConfig {
             }
         }
         let (observer, observer_rate) = match self.observer {
-            ObserverConfig::Leso { bandwidth, rate } => (Bandwidth::Fixed(bandwidth), rate),
+            ObserverConfig::Leso {
+                bandwidth, rate, ..
+            } => (Bandwidth::Fixed(bandwidth), rate),
             ObserverConfig::Faeso {
                 error,
                 bandwidth,
                 zeta,
                 rate,
+                ..
             } => (
                 Bandwidth::Fuzzy {
                     scheduler: scheduler(&mut p, "observer", error, bandwidth),
@@ -210,9 +269,37 @@ impl ControllerConfig {
                 },
                 rate,
             ),
+            ObserverConfig::Noise {
+                bandwidth,
+                share,
+                time,
+                rate,
+                ..
+            } => {
+                if bandwidth[0] >= bandwidth[1] {
+                    p.push(
+                        "observer.bandwidth",
+                        format!("w_min {} is not below w_max {}", bandwidth[0], bandwidth[1]),
+                    );
+                }
+                (
+                    Bandwidth::Noise {
+                        range: bandwidth,
+                        share,
+                        time,
+                    },
+                    rate,
+                )
+            }
         };
         let law = match self.law {
-            LawConfig::Dsc { k1, k2, filter } => LawSpec::Dsc {
+            LawConfig::Dsc {
+                k1,
+                k2,
+                filter,
+                position,
+            } => LawSpec::Dsc {
+                feedback: position,
                 k1: k1.into(),
                 k2: k2.into(),
                 filter: match filter {
@@ -261,6 +348,7 @@ impl ControllerConfig {
             name: self.name.clone(),
             observer,
             observer_rate,
+            observer_lag: self.observer.lag(),
             law,
         })
     }

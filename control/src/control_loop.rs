@@ -12,8 +12,12 @@
 //!    [`ControlLoop::poll_event`];
 //! 3. the allocation turns the body wrench `J(psi_y)^T tau` into six thrusts within
 //!    their limits, and the detector's probe is added within the limits left;
-//! 4. the wrench actually achieved goes back to the observer (its input over the next
-//!    interval) and the thrusts to the detector.
+//! 4. the wrench actually achieved goes back to the law (where the thrusters fell short)
+//!    and the thrusts to the detector. The observer's input over the next interval is
+//!    the achieved wrench; for a scheme that models the thrusters' lag
+//!    (`observer_lag`) on a frame whose thrusters lag, it is instead the wrench of
+//!    the lag model's thrusts ([`crate::lag`]), their mean over the interval, told at
+//!    the next step.
 //!
 //! No heap allocation per step; the detector's declarations wait in a queue allocated
 //! once.
@@ -66,6 +70,8 @@ pub struct ControlLoop {
     allocator: Allocator,
     detector: Option<Detector>,
     detection: Detection,
+    /// The thrusters' lag, for the observer's input of a scheme that models it.
+    lag: crate::lag::ThrusterLag,
 }
 
 impl ControlLoop {
@@ -87,12 +93,26 @@ impl ControlLoop {
                 },
             ),
         };
-        ControlLoop {
+        let mut l = ControlLoop {
             controller: Controller::new(spec, vehicle),
             allocator: Allocator::new(frame),
             detector,
             detection,
-        }
+            lag: crate::lag::ThrusterLag::new(frame.time_constant),
+        };
+        l.tell_capability();
+        l
+    }
+
+    /// Tells the controller the thrusters' capability per axis under the allocation's
+    /// current effectiveness ([`Allocator::pure_axis_capability`]), the horizontal
+    /// axes' smaller for both earth horizontal axes (the body turns under them).
+    fn tell_capability(&mut self) {
+        let mut cap = self.allocator.pure_axis_capability();
+        let horizontal = cap[0].min(cap[1]);
+        cap[0] = horizontal;
+        cap[1] = horizontal;
+        self.controller.set_capability(&cap);
     }
 
     /// The controller (observer and law).
@@ -137,6 +157,8 @@ impl ControlLoop {
         dt: f64,
         manual: &Manual,
     ) -> Result<Step, StepError> {
+        crate::controller::check(y, Some(r), dt)?;
+        self.tell_lagged(dt);
         let output = self.controller.step(y, r, dt)?;
         let mut force = output.force;
         for i in 0..4 {
@@ -151,6 +173,7 @@ impl ControlLoop {
             d.saturated(a.saturated);
         }
         self.controller.applied(&a.achieved);
+        self.lag.command(&a.thrust);
         if let Some(d) = &mut self.detector {
             d.applied(&a.thrust);
         }
@@ -165,6 +188,9 @@ impl ControlLoop {
     /// A step with the thrusters off (disarmed): the detector is told nothing was
     /// commanded, then takes in `y`; the observer runs with no force applied.
     pub fn observe(&mut self, t: f64, y: &Vector4, dt: f64) -> Result<Estimate, StepError> {
+        crate::controller::check(y, None, dt)?;
+        self.tell_lagged(dt);
+        self.lag.command(&Vector6::zeros());
         if let Some(d) = &mut self.detector {
             d.applied(&Vector6::zeros());
             d.saturated(0);
@@ -190,6 +216,16 @@ impl ControlLoop {
     pub fn sense(&mut self, s: &Inertial) {
         if let Some(d) = &mut self.detector {
             d.sense(s);
+        }
+    }
+
+    /// On a frame with lag, advances its model over the `dt` (s) that just ended and
+    /// tells the observer the mean wrench the thrusters produced over it.
+    fn tell_lagged(&mut self, dt: f64) {
+        if self.lag.lags() && self.controller.models_lag() {
+            let mean = self.lag.advance(dt);
+            let body = self.allocator.effectiveness() * mean;
+            self.controller.input(&body);
         }
     }
 
@@ -296,6 +332,7 @@ impl ControlLoop {
             return false;
         }
         self.allocator.set_effectiveness(&e);
+        self.tell_capability();
         true
     }
 

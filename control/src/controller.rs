@@ -1,7 +1,7 @@
 //! The [`Controller`]: one observer and one law, chosen by a validated
 //! [`ControllerSpec`], stepped at each measurement.
 
-use crate::config::{ControllerSpec, LawSpec};
+use crate::config::{ControllerSpec, Feedback, LawSpec};
 use crate::eso::{Estimate, Observer};
 
 use guidance::Reference;
@@ -62,13 +62,17 @@ pub struct Controller {
     limited: Vector4,
     /// Yaw used to rotate the last output to the body frame (rad).
     psi_out: f64,
+    /// The position the dynamic surface law's first surface is taken on.
+    feedback: Feedback,
+    /// The observer's input models the thrusters' lag ([`Controller::input`]).
+    lag: bool,
 }
 
 impl Controller {
     /// A controller for `spec` using the nominal model `vehicle`.
     pub fn new(spec: &ControllerSpec, vehicle: Vehicle) -> Self {
         let law = match spec.law {
-            LawSpec::Dsc { k1, k2, filter } => Law::Dsc(Dsc::new(k1, k2, filter)),
+            LawSpec::Dsc { k1, k2, filter, .. } => Law::Dsc(Dsc::new(k1, k2, filter)),
             LawSpec::Pd { kp, kd } => Law::Pd(Pd::new(kp, kd)),
             LawSpec::SuperTwisting { k1, k2, k3, adapt } => Law::SuperTwisting(match adapt {
                 None => SuperTwisting::fixed(k1, k2, k3),
@@ -88,7 +92,23 @@ impl Controller {
             commanded: Vector4::zeros(),
             limited: Vector4::zeros(),
             psi_out: 0.0,
+            feedback: feedback_of(&spec.law),
+            lag: spec.observer_lag,
         }
+    }
+
+    /// Whether the observer's input should be the thrusters' lagged thrust
+    /// ([`Controller::input`]), as the scheme asks.
+    pub fn models_lag(&self) -> bool {
+        self.lag
+    }
+
+    /// The frame's capability per earth axis (N, N m): the largest force its thrusters
+    /// give on each axis alone. The noise-scheduled observer's budget is a share of it
+    /// ([`crate::eso::Bandwidth::Noise`]).
+    pub fn set_capability(&mut self, force: &Vector4) {
+        let a = force.component_div(&self.vehicle.inertia);
+        self.observer.set_capability(&a);
     }
 
     /// Scheme name.
@@ -134,8 +154,10 @@ impl Controller {
         self.observer.set_policy(spec.observer);
         self.observer.set_rate(spec.observer_rate);
         self.name = spec.name.clone();
+        self.feedback = feedback_of(&spec.law);
+        self.lag = spec.observer_lag;
         match (&mut self.law, spec.law) {
-            (Law::Dsc(d), LawSpec::Dsc { k1, k2, filter }) => d.set_gains(k1, k2, filter),
+            (Law::Dsc(d), LawSpec::Dsc { k1, k2, filter, .. }) => d.set_gains(k1, k2, filter),
             (Law::Pd(p), LawSpec::Pd { kp, kd }) => *p = Pd::new(kp, kd),
             (Law::SuperTwisting(s), LawSpec::SuperTwisting { k1, k2, k3, adapt })
                 if s.is_adaptive() == adapt.is_some() =>
@@ -204,7 +226,11 @@ impl Controller {
         self.advance_observer(y, dt);
         let est = *self.observer.estimate();
         let f_hat = self.observer.drift();
-        let mut e1 = y - r.pos;
+        let position = match self.feedback {
+            Feedback::Measurement => y,
+            Feedback::Estimate => &est.pos,
+        };
+        let mut e1 = position - r.pos;
         e1[3] = wrap_angle(e1[3]);
         let psi_hat = est.pos[3];
         let (force, rho) = match &mut self.law {
@@ -249,6 +275,15 @@ impl Controller {
         }
     }
 
+    /// Replaces the observer's input since the last step by the body wrench (N, N m)
+    /// the thrusters produced over it: on a frame whose thrusters lag, the mean of
+    /// their lagged thrusts ([`crate::lag`]), which the achieved wrench is not. The
+    /// law's view of the limits ([`Controller::limited`]) stays the achieved one.
+    #[inline]
+    pub fn input(&mut self, body: &Vector4) {
+        self.applied = body_to_earth(self.psi_out, body);
+    }
+
     /// Per axis, the sign of commanded minus achieved force of the last step where the
     /// thrusters could not give it, else 0.
     pub fn limited(&self) -> &Vector4 {
@@ -256,7 +291,15 @@ impl Controller {
     }
 }
 
-fn check(y: &Vector4, r: Option<&Reference>, dt: f64) -> Result<(), StepError> {
+fn feedback_of(law: &LawSpec) -> Feedback {
+    match law {
+        LawSpec::Dsc { feedback, .. } => *feedback,
+        _ => Feedback::Measurement,
+    }
+}
+
+/// Refuses a non-finite measurement or reference, or a non-positive time step.
+pub(crate) fn check(y: &Vector4, r: Option<&Reference>, dt: f64) -> Result<(), StepError> {
     if !y.iter().all(|v| v.is_finite()) {
         return Err(StepError::Measurement);
     }

@@ -41,6 +41,11 @@
 //! fourth-order observer passes more of the measurement noise into `x3` (its gain
 //! from `y` to `x3` peaks higher), so it is judged at its own bandwidth.
 //!
+//! # Noise-scheduled bandwidth
+//! [`Bandwidth::Noise`] sets each channel's bandwidth from the measurement's noise
+//! level, estimated online from its third differences; [`crate::noise_level`] has the
+//! estimate and the rule's derivation.
+//!
 //! # FAESO
 //! `|e_y|` is low-passed by eq (13), `zeta e_bar' + e_bar = e_y`, taken literally: zeta
 //! is a time constant (s), discretized exactly (`e_bar += (1 - exp(-h/zeta)) (e_y -
@@ -50,6 +55,7 @@
 use model::{Vector4, Vehicle, wrap_angle};
 
 use super::fuzzy::FuzzyScheduler;
+use super::noise_level::{NoiseLevel, noise_gain, scheduled};
 
 /// How the observer bandwidth is chosen.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -62,6 +68,18 @@ pub enum Bandwidth {
         scheduler: FuzzyScheduler,
         /// Time constant zeta of eq (13) (s).
         zeta: f64,
+    },
+    /// Bandwidth from the measurement's noise level, estimated online
+    /// ([`crate::noise_level`]): the highest that keeps the disturbance estimate's
+    /// noise within `share` of the frame's capability on each axis
+    /// ([`Observer::set_capability`]).
+    Noise {
+        /// [w_min, w_max] (rad/s).
+        range: [f64; 2],
+        /// The share kappa of the capability the noise may take (0..1).
+        share: f64,
+        /// Time constant of the noise estimate (s).
+        time: f64,
     },
 }
 
@@ -92,6 +110,11 @@ pub struct Observer {
     rate: bool,
     est: Estimate,
     started: bool,
+    /// The measurement's noise level, for [`Bandwidth::Noise`].
+    noise: NoiseLevel,
+    /// The frame's capability per axis, as an acceleration (m/s^2, rad/s^2; infinite
+    /// until told).
+    capability: Vector4,
 }
 
 impl Observer {
@@ -103,6 +126,8 @@ impl Observer {
             rate: false,
             est: Estimate::default(),
             started: false,
+            noise: NoiseLevel::default(),
+            capability: Vector4::repeat(f64::INFINITY),
         }
     }
 
@@ -112,6 +137,12 @@ impl Observer {
         if !rate {
             self.est.disturbance_rate = Vector4::zeros();
         }
+    }
+
+    /// The frame's capability per axis (m/s^2, rad/s^2): the largest acceleration its
+    /// thrusters give on the axis alone, for [`Bandwidth::Noise`].
+    pub fn set_capability(&mut self, capability: &Vector4) {
+        self.capability = *capability;
     }
 
     /// Whether the disturbance's rate is estimated.
@@ -128,6 +159,7 @@ impl Observer {
     pub fn reset(&mut self) {
         self.started = false;
         self.est = Estimate::default();
+        self.noise.reset();
     }
 
     /// The current estimate.
@@ -195,6 +227,9 @@ impl Observer {
     /// The first measurement initializes `x1_hat = y`, `x2_hat = x3_hat = 0`.
     #[inline]
     pub fn update(&mut self, y: &Vector4, u: &Vector4, dt: f64) {
+        if let Bandwidth::Noise { time, .. } = self.policy {
+            self.noise.push(y, dt, time);
+        }
         if !self.started {
             self.est = Estimate {
                 pos: *y,
@@ -221,6 +256,17 @@ impl Observer {
                     e.bandwidth[i] = scheduler.eval(e.innovation[i].abs());
                 }
             }
+            Bandwidth::Noise { range, share, .. } => {
+                let c = noise_gain(self.rate);
+                e.bandwidth = if self.noise.ready() {
+                    let sigma = self.noise.sigma();
+                    Vector4::from_fn(|i, _| {
+                        scheduled(sigma[i], share * self.capability[i], c, h, range)
+                    })
+                } else {
+                    Vector4::repeat(range[0])
+                }
+            }
         }
         if self.rate {
             e.disturbance += j * h;
@@ -245,6 +291,7 @@ impl Observer {
         match self.policy {
             Bandwidth::Fixed(w) => w,
             Bandwidth::Fuzzy { scheduler, .. } => scheduler.eval(0.0),
+            Bandwidth::Noise { range, .. } => range[0],
         }
     }
 }

@@ -32,6 +32,8 @@ pub mod eso;
 pub mod fdi;
 pub mod fuzzy;
 pub mod gate;
+pub mod lag;
+pub mod noise_level;
 pub mod pd;
 pub mod smc;
 

@@ -64,9 +64,16 @@ fn repeated_runs_are_byte_identical_and_have_the_documented_shape() {
         }
     }
     let ctl = v["controllers"].as_array().unwrap();
-    assert_eq!(ctl.len(), 15);
+    assert_eq!(ctl.len(), 18);
     for n in 1..=3 {
-        for name in ["FADSC+FAESO", "DSC+ESO", "STSMC", "ASTSMC", "PD"] {
+        for name in [
+            "FADSC+FAESO",
+            "DSC+ESO",
+            "STSMC",
+            "ASTSMC",
+            "PD",
+            "FADSC+NRESO",
+        ] {
             let row = ctl
                 .iter()
                 .find(|r| r["scenario"] == n && r["controller"] == name)
@@ -76,7 +83,7 @@ fn repeated_runs_are_byte_identical_and_have_the_documented_shape() {
         }
     }
     assert_eq!(v["claims"].as_array().unwrap().len(), 6);
-    assert_eq!(std::fs::read_dir(a.join("runs")).unwrap().count(), 21);
+    assert_eq!(std::fs::read_dir(a.join("runs")).unwrap().count(), 24);
     assert!(a.join("figures/fig06_observers_rmseo.svg").exists());
     assert!(a.join("figures/fig18_s3_disturbance.svg").exists());
 
@@ -138,8 +145,8 @@ fn candidates_run_beside_the_paper_and_a_duplicate_name_is_refused() {
     let rows = v["controllers"].as_array().unwrap();
     assert_eq!(
         rows.len(),
-        3 * 8,
-        "the paper's five and three candidates, S1-S3"
+        3 * 9,
+        "the paper's five, FADSC+NRESO and three candidates, S1-S3"
     );
     let tables = std::fs::read_to_string(out.join("tables.md")).unwrap();
     assert!(tables.contains("| FADSC+RLESO25 |"), "{tables}");

@@ -26,7 +26,7 @@ fn paper_writes_no_bar_and_no_escape_code_when_stderr_is_a_pipe() {
     }
     // The one-line summary, nothing else.
     assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.starts_with("21 simulations of 1 s in "), "{err}");
+    assert!(err.starts_with("24 simulations of 1 s in "), "{err}");
     assert!(out.join("paper.json").exists());
     let _ = std::fs::remove_dir_all(out);
 }

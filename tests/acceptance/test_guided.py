@@ -1,11 +1,13 @@
 """GUIDED: pymavlink streams eq (34) with its derivatives against the plant under
-Scenario 1's disturbance; the tracking error matches the in-process reproduction."""
+Scenario 1's disturbance, the daemon flying the paper's scheme and FADSC+NRESO (chosen
+by CTRL_SCHEME); the tracking error matches the in-process figure of the same scheme."""
 
 import json
 import math
 import subprocess
 import time
 
+import pytest
 from conftest import CONFIG, binary, write_config, write_scenario
 from pymavlink import mavutil
 
@@ -13,6 +15,9 @@ T0 = 10.0  # s of simulation time at which the trajectory (and the disturbance) 
 DURATION = 100.0
 SPEED = 5.0  # lockstep paced at 5x real time, so a Python ground station keeps up
 W_PSI = 18.0 / math.pi
+
+# The schemes flown, by CTRL_SCHEME value.
+SCHEMES = {"FADSC+FAESO": 0, "FADSC+NRESO": 5}
 
 # Position, velocity and acceleration used; yaw and yaw rate used (type_mask bits 9-11 off).
 MASK = 0
@@ -27,14 +32,15 @@ def eq34(tau):
     return pos, vel, acc
 
 
-def in_process_rmset(tmp_path):
+def in_process_rmset(tmp_path, scheme):
     out = tmp_path / "paper"
     subprocess.run([binary("paper"), "--out", str(out), "--csv-rate", "0"], check=True, capture_output=True)
     rows = json.loads((out / "paper.json").read_text())["controllers"]
-    return next(r["rmset"] for r in rows if r["scenario"] == 1 and r["controller"] == "FADSC+FAESO")
+    return next(r["rmset"] for r in rows if r["scenario"] == 1 and r["controller"] == scheme)
 
 
-def test_guided_stream_of_eq34_reproduces_the_paper_rmset(stack, tmp_path):
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_guided_stream_of_eq34_reproduces_the_paper_rmset(stack, tmp_path, scheme):
     scenario = write_scenario(
         tmp_path,
         "s1_late",
@@ -53,6 +59,8 @@ def test_guided_stream_of_eq34_reproduces_the_paper_rmset(stack, tmp_path):
     for pid, v in [("REF_BW", 3), ("REF_VEL_XY", 2), ("REF_VEL_Z", 2), ("REF_ACC_XY", 10), ("REF_ACC_Z", 10),
                    ("REF_JERK", 100), ("REF_YAW_RATE", 2), ("REF_YAW_ACC", 10)]:
         assert abs(gcs.set_param(pid, v).param_value - v) < 1e-3
+    ack = gcs.set_param("CTRL_SCHEME", SCHEMES[scheme], mavutil.mavlink.MAV_PARAM_TYPE_INT32)
+    assert ack.param_value == SCHEMES[scheme], ack
     gcs.interval(mavutil.mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 200)
     gcs.wait_sim_time(2.0)
     gcs.arm()
@@ -94,6 +102,6 @@ def test_guided_stream_of_eq34_reproduces_the_paper_rmset(stack, tmp_path):
             prev_t = t
             total += (e[0] ** 2 + e[1] ** 2 + e[2] ** 2 + W_PSI * e[3] ** 2) * dt
     rmset = math.sqrt(total)
-    reference = in_process_rmset(tmp_path)
-    print(f"RMSET over MAVLink {rmset:.3f}, in-process {reference:.3f}")
+    reference = in_process_rmset(tmp_path, scheme)
+    print(f"{scheme}: RMSET over MAVLink {rmset:.3f}, in-process {reference:.3f}")
     assert abs(rmset - reference) <= 0.25 * reference, (rmset, reference)

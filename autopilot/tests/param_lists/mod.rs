@@ -31,7 +31,7 @@ pub const FDI_FIXED: [&str; 22] = [
 /// The parameters of the shipped configuration in index order: ground stations cache
 /// by index, so this order is kept.
 #[rustfmt::skip]
-pub const ORDER: [&str; 116] = [
+pub const ORDER: [&str; 132] = [
     "CTRL_SCHEME", "CTRL_RATE_HZ",
     "FAESO_EY_MIN", "FAESO_EY_MAX", "FAESO_W_MIN", "FAESO_W_MAX", "FAESO_ZETA",
     "FADSC_K1_X", "FADSC_K1_Y", "FADSC_K1_Z", "FADSC_K1_PSI",
@@ -58,4 +58,8 @@ pub const ORDER: [&str; 116] = [
     "SYSID_MYGCS", "SYSID_ENFORCE",
     "PILOT_SPEED_UP", "PILOT_SPEED_DN", "PILOT_SPEED", "PILOT_ACCEL_Z", "ACRO_YAW_P", "THR_DZ",
     "FS_EKF_ACTION", "FS_EKF_THRESH", "FS_DEPTH_ACTION",
+    "NRESO_K1_X", "NRESO_K1_Y", "NRESO_K1_Z", "NRESO_K1_PSI",
+    "NRESO_K2_X", "NRESO_K2_Y", "NRESO_K2_Z", "NRESO_K2_PSI",
+    "NRESO_ES_MIN", "NRESO_ES_MAX", "NRESO_RHO_MIN", "NRESO_RHO_MAX",
+    "NRESO_W_MIN", "NRESO_W_MAX", "NRESO_SHARE", "NRESO_NOISE_TIME",
 ];

@@ -72,6 +72,42 @@ pub const FAESO: [Tunable; 5] = [
     ),
 ];
 
+/// `observer = { kind = "noise" }`: the noise-scheduled ESO (`noise_level.rs`).
+pub const NOISE_ESO: [Tunable; 4] = [
+    Tunable::float(
+        "observer.bandwidth[0]",
+        "W_MIN",
+        0.01,
+        1000.0,
+        "rad/s",
+        "lowest bandwidth of the noise-scheduled ESO",
+    ),
+    Tunable::float(
+        "observer.bandwidth[1]",
+        "W_MAX",
+        0.01,
+        1000.0,
+        "rad/s",
+        "highest bandwidth of the noise-scheduled ESO",
+    ),
+    Tunable::float(
+        "observer.share",
+        "SHARE",
+        1e-4,
+        1.0,
+        "1",
+        "share of the frame's thrust on an axis the disturbance estimate's noise may take",
+    ),
+    Tunable::float(
+        "observer.time",
+        "NOISE_TIME",
+        1e-2,
+        100.0,
+        "s",
+        "time constant of the online noise estimate",
+    ),
+];
+
 /// `law = { kind = "dsc" }`, with the tunables of its filter: [`FIXED_FILTER`] or
 /// [`FUZZY_FILTER`].
 pub const DSC: [Tunable; 2] = [
@@ -293,6 +329,7 @@ impl ObserverConfig {
         match self {
             ObserverConfig::Leso { .. } => &LESO,
             ObserverConfig::Faeso { .. } => &FAESO,
+            ObserverConfig::Noise { .. } => &NOISE_ESO,
         }
     }
 
@@ -302,6 +339,9 @@ impl ObserverConfig {
             (ObserverConfig::Faeso { error, .. }, "error") => at(error, i),
             (ObserverConfig::Faeso { bandwidth, .. }, "bandwidth") => at(bandwidth, i),
             (ObserverConfig::Faeso { zeta, .. }, "zeta") => one(zeta, i),
+            (ObserverConfig::Noise { bandwidth, .. }, "bandwidth") => at(bandwidth, i),
+            (ObserverConfig::Noise { share, .. }, "share") => one(share, i),
+            (ObserverConfig::Noise { time, .. }, "time") => one(time, i),
             _ => None,
         }
     }

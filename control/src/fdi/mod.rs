@@ -152,8 +152,6 @@ pub struct Detector {
     /// The frame's nominal effectiveness matrix `B`: body wrench (N, N, N, N m) per N
     /// of each thruster's thrust.
     effectiveness_matrix: Effectiveness,
-    /// Each thruster's time constant, command to thrust (s; 0 = none).
-    time_constant: Vector6,
     /// Per thruster, the thrusters whose columns are parallel to its own (bit mask,
     /// itself included): they cannot be told apart.
     groups: [u8; THRUSTERS],
@@ -186,11 +184,9 @@ pub struct Detector {
     /// The last loss declared or refused: when (s) and the thrusters it named, with
     /// those of the losses within `cascade_time` before it (bit mask).
     last_loss: Option<(f64, u8)>,
-    /// The thrusts commanded after the last step (N); they act until the next
-    /// measurement.
-    commanded_thrust: Vector6,
-    /// The thrusts produced, the commands through each thruster's lag (N).
-    lagged_thrust: Vector6,
+    /// The thrusts commanded after the last step (they act until the next
+    /// measurement) and those produced, through each thruster's lag (N).
+    lag: crate::lag::ThrusterLag,
     /// Per thruster, the state of `F_w[(e_hat - 1) f]` (N), each change of the belief
     /// from its onset on: times the thruster's column, what its known fault puts in
     /// the residual.
@@ -273,7 +269,6 @@ impl Detector {
         let mut det = Detector {
             config: cfg,
             effectiveness_matrix: b,
-            time_constant: frame.time_constant,
             groups,
             channel_weight: weight,
             learned_variance: Vector4::zeros(),
@@ -288,8 +283,7 @@ impl Detector {
             saturation: [0; MAX_SAMPLES],
             allocator: crate::alloc::Allocator::new(frame),
             last_loss: None,
-            commanded_thrust: Vector6::zeros(),
-            lagged_thrust: Vector6::zeros(),
+            lag: crate::lag::ThrusterLag::new(frame.time_constant),
             known_fault_filter: [Filter3::default(); THRUSTERS],
             thrust_filter: [Filter3::default(); THRUSTERS],
             belief: Vector6::repeat(1.0),
@@ -354,7 +348,7 @@ impl Detector {
     /// Reports the thrusts commanded after the last step (N); they act until the next
     /// measurement.
     pub fn applied(&mut self, thrust: &Vector6) {
-        self.commanded_thrust = *thrust;
+        self.lag.command(thrust);
     }
 
     /// The IMU's sample for the next [`Detector::step`]: that step's residual is the
@@ -378,22 +372,7 @@ impl Detector {
         // previous measurement) follows the command with their lag: its value at the
         // end of the interval, and its mean over it (what an IMU sample, a mean
         // acceleration over the interval, saw).
-        let mut mean_thrust = Vector6::zeros();
-        for k in 0..THRUSTERS {
-            let (tc, c, f0) = (
-                self.time_constant[k],
-                self.commanded_thrust[k],
-                self.lagged_thrust[k],
-            );
-            let (a, mean) = if tc > 0.0 && dt > 0.0 {
-                let a = 1.0 - (-dt / tc).exp();
-                (a, c + (f0 - c) * tc / dt * a)
-            } else {
-                (1.0, c)
-            };
-            self.lagged_thrust[k] += a * (c - f0);
-            mean_thrust[k] = mean;
-        }
+        let mean_thrust = self.lag.advance(dt);
         let sample = self.pending_inertial.take();
         if sample.is_some() != self.inertial_in_use {
             self.inertial_in_use = sample.is_some();
@@ -406,7 +385,7 @@ impl Detector {
             Some(_) => y[3],
             None => self.observer.estimate().pos[3],
         };
-        let body = self.effectiveness_matrix * self.lagged_thrust;
+        let body = self.effectiveness_matrix * self.lag.thrust();
         let earth = model::body_to_earth(psi, &body);
         let u = self.vehicle.earth_accel_of_force(psi, &earth);
         self.observer.update(y, &u, dt);
@@ -453,7 +432,7 @@ impl Detector {
         // The wrench the observer was told (healthy thrusters): a model error, a wrong
         // mass above all, scales what the observer is told, so this is its regressor,
         // known faults or not.
-        let told = self.effectiveness_matrix * self.lagged_thrust;
+        let told = self.effectiveness_matrix * self.lag.thrust();
         let i = self.next_slot;
         for c in 0..DOF {
             self.residuals[i][c] = body[c];
@@ -464,7 +443,7 @@ impl Detector {
         let a = (-self.config.observer_bandwidth * self.config.sample_period).exp();
         self.known_residuals[i] = [0.0; DOF];
         for k in 0..THRUSTERS {
-            let v = self.lagged_thrust[k];
+            let v = self.lag.thrust()[k];
             let s = self.known_fault_filter[k].push((self.belief[k] - 1.0) * v, a);
             self.thrusts[i][k] = v;
             self.filtered_thrusts[i][k] = self.thrust_filter[k].push(v, a);

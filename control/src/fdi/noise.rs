@@ -37,11 +37,13 @@
 // Index loops over samples mirror the equations.
 #![allow(clippy::needless_range_loop)]
 
-use model::{DOF, Vector4, Vehicle, earth_to_body, wrap_angle};
+use model::{DOF, Vector4, Vehicle, earth_to_body};
 
 use super::MAX_SAMPLES;
 use super::glr::Filter3;
 use crate::eso::gains;
+use crate::noise_level::NoiseLevel;
+pub(super) use crate::noise_level::clipped_average;
 
 /// Longest impulse response computed (observer steps).
 pub(super) const MAX_IMPULSE: usize = 4096;
@@ -49,13 +51,8 @@ pub(super) const MAX_IMPULSE: usize = 4096;
 /// The online estimate of the measurement noise.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Noise {
-    /// The last three measurements, newest first (m, m, m, rad).
-    last_poses: [Vector4; 3],
-    /// Measurements taken in so far, counted up to 4.
-    samples_seen: usize,
-    /// Per channel, the exponential average of `|d3|`, the third difference's size
-    /// (m, m, m, rad).
-    mean_abs_third_difference: Vector4,
+    /// The measurement's noise level ([`crate::noise_level`]).
+    level: NoiseLevel,
     /// The observer step `gain` was computed for (s); 0 = not yet.
     gain_step: f64,
     /// Variance of the residual's noise as the test sees it, per unit measurement
@@ -63,17 +60,10 @@ pub(super) struct Noise {
     gain: f64,
 }
 
-/// `E|d3| / sigma` for Gaussian white noise.
-fn abs_per_sigma() -> f64 {
-    (2.0 / std::f64::consts::PI).sqrt() * 20f64.sqrt()
-}
-
 impl Noise {
     pub(super) fn new() -> Self {
         Noise {
-            last_poses: [Vector4::zeros(); 3],
-            samples_seen: 0,
-            mean_abs_third_difference: Vector4::zeros(),
+            level: NoiseLevel::default(),
             gain_step: 0.0,
             gain: 0.0,
         }
@@ -82,34 +72,12 @@ impl Noise {
     /// Takes in the measurement `y` (m, rad), `dt` (s) after the previous one, with
     /// averaging time `time` (s).
     pub(super) fn push(&mut self, y: &Vector4, dt: f64, time: f64) {
-        if self.samples_seen >= 3 {
-            let [a, b, c] = self.last_poses;
-            let mut d3 = y - a * 3.0 + b * 3.0 - c;
-            // Yaw: from the wrapped first differences.
-            let (d1, d2, d0) = (
-                wrap_angle(y[3] - a[3]),
-                wrap_angle(a[3] - b[3]),
-                wrap_angle(b[3] - c[3]),
-            );
-            d3[3] = d1 - 2.0 * d2 + d0;
-            let k = (dt / time.max(dt)).min(1.0);
-            for i in 0..DOF {
-                let v = d3[i].abs();
-                let m = self.mean_abs_third_difference[i];
-                self.mean_abs_third_difference[i] = if self.samples_seen == 3 {
-                    v
-                } else {
-                    clipped_average(m, v, k)
-                };
-            }
-        }
-        self.last_poses = [*y, self.last_poses[0], self.last_poses[1]];
-        self.samples_seen = (self.samples_seen + 1).min(4);
+        self.level.push(y, dt, time);
     }
 
     /// The noise standard deviation per channel (m, rad).
     pub(super) fn sigma(&self) -> Vector4 {
-        self.mean_abs_third_difference / abs_per_sigma()
+        self.level.sigma()
     }
 
     /// The variance factor `gain` at step `dt` (s) for the test's `shape`:
@@ -127,13 +95,6 @@ impl Noise {
         let s = self.sigma();
         body_variance(vehicle, psi, &s.component_mul(&s)) * self.gain
     }
-}
-
-/// The exponential average `mean` of sizes taken in with the next size `v` at weight
-/// `k`, `v` clipped at four times the average (a jump is not noise).
-pub(super) fn clipped_average(mean: f64, v: f64, k: f64) -> f64 {
-    let v = v.min(4.0 * mean.max(1e-15));
-    mean + k * (v - mean)
 }
 
 /// Independent earth-frame noises of variance `earth` per channel ((m/s^2)^2,
@@ -287,39 +248,6 @@ impl super::Detector {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::{RngExt, SeedableRng};
-
-    #[test]
-    fn the_third_difference_gives_the_noise() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let mut noise = Noise::new();
-        let sigma = Vector4::new(1e-3, 1e-3, 1e-4, 2e-3);
-        for k in 0..20_000 {
-            let t = k as f64 * 1e-3;
-            let mut y = Vector4::new(0.3 * t, (0.5 * t).sin(), 2.0, 3.1 + 0.2 * t);
-            for i in 0..4 {
-                // Box-Muller.
-                let (u1, u2): (f64, f64) =
-                    (rng.random_range(1e-12..1.0), rng.random_range(0.0..1.0));
-                let e = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
-                y[i] = wrap_angle_if(i, y[i] + sigma[i] * e);
-            }
-            noise.push(&y, 1e-3, 1.0);
-        }
-        let s = noise.sigma();
-        for i in 0..4 {
-            assert!(
-                (s[i] / sigma[i] - 1.0).abs() < 0.1,
-                "{i}: {} for {}",
-                s[i],
-                sigma[i]
-            );
-        }
-    }
-
-    fn wrap_angle_if(i: usize, v: f64) -> f64 {
-        if i == 3 { wrap_angle(v) } else { v }
-    }
 
     #[test]
     fn the_gain_is_at_least_the_white_noise_variance() {

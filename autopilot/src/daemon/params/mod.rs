@@ -22,11 +22,22 @@ pub use settings::{FdiSettings, Settings};
 use table::Entry;
 
 /// The schemes the daemon can fly, by CTRL_SCHEME value.
-pub const SCHEMES: [&str; 5] = ["FADSC+FAESO", "DSC+ESO", "STSMC", "ASTSMC", "PD"];
+pub const SCHEMES: [&str; 6] = [
+    "FADSC+FAESO",
+    "DSC+ESO",
+    "STSMC",
+    "ASTSMC",
+    "PD",
+    "FADSC+NRESO",
+];
 
 /// Parameter id prefix of each scheme of [`SCHEMES`] (`FADSC_K1_X`); a FAESO's
 /// parameters are `FAESO_*`, shared by every scheme that has one.
-pub const PREFIXES: [&str; 5] = ["FADSC", "DSC", "STSMC", "ASTSMC", "PD"];
+pub const PREFIXES: [&str; 6] = ["FADSC", "DSC", "STSMC", "ASTSMC", "PD", "NRESO"];
+
+/// The schemes of [`SCHEMES`] from this index on have their parameters at the end of
+/// the table, so that the indices ground stations cached before they were added hold.
+const APPENDED_SCHEMES: usize = 5;
 
 /// MAVLink parameter types used here.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -182,7 +193,7 @@ impl Params {
     /// tunables, those of each scheme of [`SCHEMES`] in the controllers file (its
     /// law's, then its observer's unless a FAESO), [`table::LIMITS`], the gate's and
     /// [`table::SWITCHES`], [`table::BATTERY`], [`table::OWNER`], [`table::PILOT`],
-    /// [`table::NAV_FAILSAFE`].
+    /// [`table::NAV_FAILSAFE`], then the schemes added later (`APPENDED_SCHEMES`).
     pub fn new(s: &Settings) -> Self {
         let mut p = Params::default();
         for e in &table::SCHEME {
@@ -211,32 +222,8 @@ impl Params {
                 );
             }
         }
-        for (name, prefix) in SCHEMES.into_iter().zip(PREFIXES) {
-            let Some(c) = s.scheme(name) else { continue };
-            let mut tunables = c.law.tunables();
-            if !matches!(c.observer, ObserverConfig::Faeso { .. }) {
-                tunables.extend(c.observer.tunables());
-            }
-            for t in tunables {
-                for (field, id) in t.fields().into_iter().zip(t.params(prefix)) {
-                    let (f, g) = (field.clone(), field.clone());
-                    p.push(
-                        id,
-                        t,
-                        field,
-                        t.max,
-                        Arc::new(move |s| {
-                            s.scheme(name).and_then(|c| c.value(&f)).unwrap_or(f64::NAN)
-                        }),
-                        Arc::new(move |s, v| {
-                            if let Some(c) = s.scheme_mut(name) {
-                                c.set_value(&g, v);
-                            }
-                            Ok(())
-                        }),
-                    );
-                }
-            }
+        for (name, prefix) in SCHEMES.into_iter().zip(PREFIXES).take(APPENDED_SCHEMES) {
+            p.scheme(name, prefix, s);
         }
         for e in &table::LIMITS {
             p.entry(e, s);
@@ -263,7 +250,38 @@ impl Params {
         {
             p.entry(e, s);
         }
+        for (name, prefix) in SCHEMES.into_iter().zip(PREFIXES).skip(APPENDED_SCHEMES) {
+            p.scheme(name, prefix, s);
+        }
         p
+    }
+
+    /// The tunables of the scheme `name` under `prefix`: its law's, then its
+    /// observer's unless a FAESO (those are `FAESO_*`, shared).
+    fn scheme(&mut self, name: &'static str, prefix: &str, s: &Settings) {
+        let Some(c) = s.scheme(name) else { return };
+        let mut tunables = c.law.tunables();
+        if !matches!(c.observer, ObserverConfig::Faeso { .. }) {
+            tunables.extend(c.observer.tunables());
+        }
+        for t in tunables {
+            for (field, id) in t.fields().into_iter().zip(t.params(prefix)) {
+                let (f, g) = (field.clone(), field.clone());
+                self.push(
+                    id,
+                    t,
+                    field,
+                    t.max,
+                    Arc::new(move |s| s.scheme(name).and_then(|c| c.value(&f)).unwrap_or(f64::NAN)),
+                    Arc::new(move |s, v| {
+                        if let Some(c) = s.scheme_mut(name) {
+                            c.set_value(&g, v);
+                        }
+                        Ok(())
+                    }),
+                );
+            }
+        }
     }
 
     fn entry(&mut self, e: &'static Entry, s: &Settings) {
