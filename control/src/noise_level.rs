@@ -26,10 +26,11 @@
 //! ```
 //!
 //! clamped to `[w_min, w_max]`. One rule for the paper's 10 kN frame and a T200 frame,
-//! at 1e-5 m and at 0.2 m: on the 10 kN frame every noise of the campaign leaves
-//! `w_max` (the tracking error falls with bandwidth, and the noise costs thrust the
-//! frame has), on the T200 frame the bandwidth falls as the noise's 2/5 power once the
-//! noise would take more than `kappa` of the thrust.
+//! at 1e-5 m and at 0.2 m. On the 10 kN frame, with the rate state and `kappa` = 0.1,
+//! the bandwidth stays at 25 rad/s up to about 0.1 m (21 rad/s at 0.2 m): the tracking
+//! error falls with bandwidth, and the noise costs thrust the frame has. On the T200
+//! frame it falls as the noise's 2/5 power once the noise would take more than `kappa`
+//! of the thrust.
 
 use model::{Vector4, wrap_angle};
 

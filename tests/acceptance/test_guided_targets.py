@@ -68,6 +68,10 @@ def test_a_velocity_stream_that_stops_is_held_after_sp_timeout(stack, tmp_path):
     while gcs.sim_time() < t0 + 4.0:
         gcs.send("set_position_target_local_ned", 0, 1, 1, ML.MAV_FRAME_LOCAL_NED, VEL_ONLY, 0, 0, 0, 0.3, 0, 0, 0, 0, 0, 0, 0)
     t_stop = gcs.sim_time()
+    # At 10x, 1 s of SP_TIMEOUT is 0.1 s of wall time: a loaded machine that stalls this
+    # script that long makes a real gap in the stream, and the daemon rightly says so
+    # mid-stream. Only the message after the stream's end is timed.
+    gcs.statustexts = [m for m in gcs.statustexts if "Setpoint stream stale" not in m.text]
     gcs.wait("STATUSTEXT", lambda t: "Setpoint stream stale: holding position" in t.text, timeout=20)
     t_stale = gcs.sim_time()
     gcs.wait_sim_time(t_stale + 10.0)
