@@ -25,9 +25,9 @@ def place(north, east):
     return lat, lon
 
 
-def guided_at_rest(stack, tmp_path):
+def guided_at_rest(stack, tmp_path, speed=SPEED):
     truth = tmp_path / "truth.csv"
-    plant, ap, gcs = stack(plant_args=("--speed", str(SPEED), "--truth", str(truth)))
+    plant, ap, gcs = stack(plant_args=("--speed", str(speed), "--truth", str(truth)))
     gcs.wait_sim_time(2.0)
     gcs.arm()
     assert gcs.set_mode("GUIDED").result == ML.MAV_RESULT_ACCEPTED
@@ -63,15 +63,17 @@ def test_one_position_target_is_flown_straight_and_held(stack, tmp_path):
 
 
 def test_a_velocity_stream_that_stops_is_held_after_sp_timeout(stack, tmp_path):
-    plant, gcs, truth, start = guided_at_rest(stack, tmp_path)
+    # Paced at 2x: at 10x, 1 s of SP_TIMEOUT is 0.1 s of wall time, and a loaded machine
+    # that stalls this script that long makes a real gap in the stream, which the
+    # daemon rightly reports before the stream's end.
+    plant, gcs, truth, start = guided_at_rest(stack, tmp_path, speed=2.0)
     t0 = gcs.sim_time()
-    while gcs.sim_time() < t0 + 4.0:
+    # The last setpoint goes out after the estimate of t_stop is read, so the daemon
+    # gets it at t_stop or later (later when this script lags the stream it reads).
+    t_stop = t0
+    while (t := gcs.sim_time()) < t0 + 4.0:
         gcs.send("set_position_target_local_ned", 0, 1, 1, ML.MAV_FRAME_LOCAL_NED, VEL_ONLY, 0, 0, 0, 0.3, 0, 0, 0, 0, 0, 0, 0)
-    t_stop = gcs.sim_time()
-    # At 10x, 1 s of SP_TIMEOUT is 0.1 s of wall time: a loaded machine that stalls this
-    # script that long makes a real gap in the stream, and the daemon rightly says so
-    # mid-stream. Only the message after the stream's end is timed.
-    gcs.statustexts = [m for m in gcs.statustexts if "Setpoint stream stale" not in m.text]
+        t_stop = t
     gcs.wait("STATUSTEXT", lambda t: "Setpoint stream stale: holding position" in t.text, timeout=20)
     t_stale = gcs.sim_time()
     gcs.wait_sim_time(t_stale + 10.0)
