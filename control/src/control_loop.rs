@@ -107,7 +107,12 @@ impl ControlLoop {
     /// Tells the controller the thrusters' capability per axis under the allocation's
     /// current effectiveness ([`Allocator::pure_axis_capability`]), the horizontal
     /// axes' smaller for both earth horizontal axes (the body turns under them).
+    /// Only a scheme whose observer uses it ([`Controller::uses_capability`]) is told:
+    /// the bisection costs 0.3-0.5 ms, in the step of a declaration.
     fn tell_capability(&mut self) {
+        if !self.controller.uses_capability() {
+            return;
+        }
         let mut cap = self.allocator.pure_axis_capability();
         let horizontal = cap[0].min(cap[1]);
         cap[0] = horizontal;
@@ -272,6 +277,7 @@ impl ControlLoop {
     /// New gains of the same scheme (or a new scheme), the estimate kept.
     pub fn retune(&mut self, spec: &ControllerSpec) {
         self.controller.retune(spec);
+        self.tell_capability();
     }
 
     /// New detector settings: its threshold and probe amplitude, whether it runs and

@@ -111,6 +111,12 @@ impl Controller {
         self.observer.set_capability(&a);
     }
 
+    /// Whether the observer's bandwidth depends on the frame's capability
+    /// ([`Controller::set_capability`]).
+    pub fn uses_capability(&self) -> bool {
+        matches!(self.observer.policy(), crate::eso::Bandwidth::Noise { .. })
+    }
+
     /// Scheme name.
     pub fn name(&self) -> &str {
         &self.name

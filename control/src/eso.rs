@@ -150,6 +150,11 @@ impl Observer {
         self.rate
     }
 
+    /// The bandwidth policy.
+    pub fn policy(&self) -> &Bandwidth {
+        &self.policy
+    }
+
     /// Changes the bandwidth policy, keeping the estimate.
     pub fn set_policy(&mut self, policy: Bandwidth) {
         self.policy = policy;

@@ -17,13 +17,15 @@ use model::config::Tunable;
 
 use super::{ControllerConfig, FilterConfig, LawConfig, ObserverConfig};
 
+/// An observer bandwidth (rad/s) in the observers' range (module header).
+const fn bandwidth(field: &'static str, param: &'static str, description: &'static str) -> Tunable {
+    Tunable::float(field, param, 0.01, 1000.0, "rad/s", description)
+}
+
 /// `observer = { kind = "leso" }`.
-pub const LESO: [Tunable; 1] = [Tunable::float(
+pub const LESO: [Tunable; 1] = [bandwidth(
     "observer.bandwidth",
     "ESO_W",
-    0.01,
-    1000.0,
-    "rad/s",
     "bandwidth of the fixed-bandwidth ESO",
 )];
 
@@ -46,22 +48,8 @@ pub const FAESO: [Tunable; 5] = [
         "m or rad",
         "filtered innovation |e_bar_y| above which the bandwidth is w_max",
     ),
-    Tunable::float(
-        "observer.bandwidth[0]",
-        "W_MIN",
-        0.01,
-        1000.0,
-        "rad/s",
-        "FAESO bandwidth w_min",
-    ),
-    Tunable::float(
-        "observer.bandwidth[1]",
-        "W_MAX",
-        0.01,
-        1000.0,
-        "rad/s",
-        "FAESO bandwidth w_max",
-    ),
+    bandwidth("observer.bandwidth[0]", "W_MIN", "FAESO bandwidth w_min"),
+    bandwidth("observer.bandwidth[1]", "W_MAX", "FAESO bandwidth w_max"),
     Tunable::float(
         "observer.zeta",
         "ZETA",
@@ -74,20 +62,14 @@ pub const FAESO: [Tunable; 5] = [
 
 /// `observer = { kind = "noise" }`: the noise-scheduled ESO (`noise_level.rs`).
 pub const NOISE_ESO: [Tunable; 4] = [
-    Tunable::float(
+    bandwidth(
         "observer.bandwidth[0]",
         "W_MIN",
-        0.01,
-        1000.0,
-        "rad/s",
         "lowest bandwidth of the noise-scheduled ESO",
     ),
-    Tunable::float(
+    bandwidth(
         "observer.bandwidth[1]",
         "W_MAX",
-        0.01,
-        1000.0,
-        "rad/s",
         "highest bandwidth of the noise-scheduled ESO",
     ),
     Tunable::float(
