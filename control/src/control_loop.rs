@@ -19,6 +19,16 @@
 //!    the lag model's thrusts ([`crate::lag`]), their mean over the interval, told at
 //!    the next step.
 //!
+//! # The probe's band
+//! While the detector's probe runs, a fault makes the probe leak a wrench at its
+//! frequency, and that leak is the evidence that tells a thruster from its twin. An
+//! observer fast enough to follow it has the law cancel it, and the evidence with it
+//! (the commands then carry the leak's image, which the detector's model-error term
+//! absorbs). So the noise-scheduled observer's bandwidth is kept at or below
+//! `2 pi f_probe / PROBE_SEPARATION` while the probe runs: its disturbance estimate,
+//! `(4 w^3 s + w^4) / (s + w)^4` with the rate state, then passes 3 % of the leak.
+//! The other observers are as configured.
+//!
 //! No heap allocation per step; the detector's declarations wait in a queue allocated
 //! once.
 
@@ -63,6 +73,10 @@ pub struct Step {
     pub saturated: u8,
 }
 
+/// How far below the probe's angular frequency a noise-scheduled observer's bandwidth
+/// stays while the probe runs (see the module header, "The probe's band").
+pub const PROBE_SEPARATION: f64 = 5.0;
+
 /// Observer, law, fault detector, probe and allocation.
 #[derive(Debug, Clone)]
 pub struct ControlLoop {
@@ -101,7 +115,20 @@ impl ControlLoop {
             lag: crate::lag::ThrusterLag::new(frame.time_constant),
         };
         l.tell_capability();
+        l.tell_ceiling();
         l
+    }
+
+    /// Keeps a noise-scheduled observer below the probe's band while the probe runs
+    /// (see the module header).
+    fn tell_ceiling(&mut self) {
+        let ceiling = match &self.detector {
+            Some(d) if self.detection.enabled && d.config().probe_amplitude > 0.0 => {
+                std::f64::consts::TAU * d.config().probe_frequency / PROBE_SEPARATION
+            }
+            _ => f64::INFINITY,
+        };
+        self.controller.set_bandwidth_ceiling(ceiling);
     }
 
     /// Tells the controller the thrusters' capability per axis under the allocation's
@@ -290,6 +317,7 @@ impl ControlLoop {
                 d.set_probe_amplitude(probe);
             }
         }
+        self.tell_ceiling();
         self.follow_effectiveness()
     }
 

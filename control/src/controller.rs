@@ -111,6 +111,12 @@ impl Controller {
         self.observer.set_capability(&a);
     }
 
+    /// The highest bandwidth a noise-scheduled observer may choose (rad/s; infinite:
+    /// its own range's). Other observers ignore it.
+    pub fn set_bandwidth_ceiling(&mut self, ceiling: f64) {
+        self.observer.set_ceiling(ceiling);
+    }
+
     /// Whether the observer's bandwidth depends on the frame's capability
     /// ([`Controller::set_capability`]).
     pub fn uses_capability(&self) -> bool {

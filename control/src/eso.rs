@@ -115,6 +115,9 @@ pub struct Observer {
     /// The frame's capability per axis, as an acceleration (m/s^2, rad/s^2; infinite
     /// until told).
     capability: Vector4,
+    /// The highest bandwidth [`Bandwidth::Noise`] may choose (rad/s; infinite until
+    /// told).
+    ceiling: f64,
 }
 
 impl Observer {
@@ -128,6 +131,7 @@ impl Observer {
             started: false,
             noise: NoiseLevel::default(),
             capability: Vector4::repeat(f64::INFINITY),
+            ceiling: f64::INFINITY,
         }
     }
 
@@ -143,6 +147,13 @@ impl Observer {
     /// thrusters give on the axis alone, for [`Bandwidth::Noise`].
     pub fn set_capability(&mut self, capability: &Vector4) {
         self.capability = *capability;
+    }
+
+    /// The highest bandwidth [`Bandwidth::Noise`] may choose (rad/s; infinite: its
+    /// range's own, and never below the range's lower end). The control loop lowers it
+    /// while the fault detector's probe runs (`ControlLoop`, "The probe's band").
+    pub fn set_ceiling(&mut self, ceiling: f64) {
+        self.ceiling = ceiling;
     }
 
     /// Whether the disturbance's rate is estimated.
@@ -263,6 +274,7 @@ impl Observer {
             }
             Bandwidth::Noise { range, share, .. } => {
                 let c = noise_gain(self.rate);
+                let range = [range[0], range[1].min(self.ceiling).max(range[0])];
                 e.bandwidth = if self.noise.ready() {
                     let sigma = self.noise.sigma();
                     Vector4::from_fn(|i, _| {

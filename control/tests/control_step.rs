@@ -172,3 +172,48 @@ fn output_frames_are_consistent() {
     // Holding position with x too far north: push south in the earth frame.
     assert!(out.force[0] < 0.0 && out.force[1] > 0.0 && out.force[3] < 0.0);
 }
+
+/// While the probe runs, the noise-scheduled observer stays below the probe's band
+/// (`control_loop`, "The probe's band"); with the probe off it goes back to its own
+/// range, which at the paper's noise reaches above it.
+#[test]
+fn the_noise_scheduled_observer_stays_below_the_probe() {
+    let frame = load_toml::<FrameConfig>(&config("frames/vectored6.toml"))
+        .unwrap()
+        .validate()
+        .unwrap();
+    let spec = controllers()
+        .into_iter()
+        .find(|c| c.name == "FADSC+NRESO")
+        .unwrap();
+    let mut fdi = fdi();
+    fdi.probe_amplitude = 8.0;
+    let detection = Detection {
+        enabled: true,
+        reallocate: true,
+    };
+    let ceiling =
+        std::f64::consts::TAU * fdi.probe_frequency / control::control_loop::PROBE_SEPARATION;
+    let mut lp = ControlLoop::new(&spec, vehicle(), &frame, Some((fdi, detection)));
+    let traj = PaperTrajectory;
+    let manual = Manual::default();
+    let h = 1e-3;
+    // A deterministic 1e-5 m jitter: the noise estimate's input.
+    let jitter = |k: usize| 1e-5 * (((k * 7919) % 13) as f64 / 6.0 - 1.0);
+    let fly = |lp: &mut ControlLoop, from: usize, to: usize| {
+        for k in from..to {
+            let t = k as f64 * h;
+            let y = traj.sample(t).pos + Vector4::repeat(jitter(k));
+            lp.step(t, &y, &traj.sample(t), h, &manual).unwrap();
+        }
+        lp.estimate().bandwidth
+    };
+    let with_probe = fly(&mut lp, 0, 3000);
+    assert!(
+        with_probe.iter().all(|w| *w <= ceiling + 1e-9),
+        "{with_probe:?} above {ceiling}"
+    );
+    lp.set_detection(detection, fdi.threshold, 0.0);
+    let without = fly(&mut lp, 3000, 6000);
+    assert!(without.iter().all(|w| *w > ceiling), "{without:?}");
+}

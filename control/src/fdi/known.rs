@@ -83,7 +83,9 @@ impl Detector {
             let mut e_new = self.belief;
             for k in bits(group) {
                 let mut e = (self.belief[k] + share).clamp(0.0, 1.0);
-                if e < self.config.dead_below {
+                if share < 0.0
+                    && super::diagnosis::is_dead(e, share, c.statistic, self.config.dead_below)
+                {
                     e = 0.0;
                 } else if share > 0.0 && e > 1.0 - self.config.min_change {
                     e = 1.0;

@@ -150,7 +150,7 @@ impl Detector {
         self.pending_share = None;
         let onset = self.belief_onset[s.from].max(self.belief_onset[s.to]);
         let mut e_from = self.belief[s.from] - s.delta;
-        if e_from < self.config.dead_below {
+        if super::diagnosis::is_dead(e_from, s.delta, s.statistic, self.config.dead_below) {
             e_from = 0.0;
         }
         // The group's total is what its declaration measured: what `from` loses, `to`
