@@ -8,6 +8,8 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
+
+mod common;
 use research::sensing::studies::{self, Feed, Inputs, Job, Track};
 
 fn main() -> Result<()> {
@@ -53,15 +55,7 @@ fn main() -> Result<()> {
         let at = j.fault.map_or(0.0, |x| x.2) - f.plant_start;
         println!("{}, seed {}: thruster 3 lost at {at:.2} s", j.label, j.seed);
         for d in f.diagnoses.iter().take(4) {
-            println!(
-                "  {:?} {}: {:.2} at {:.2} s (onset {:.2} s, S {:.1})",
-                d.kind,
-                control::fdi::names(d.thrusters),
-                d.effectiveness,
-                d.at,
-                d.onset,
-                d.statistic
-            );
+            common::print_declaration(d);
         }
     }
     Ok(())

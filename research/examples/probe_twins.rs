@@ -8,6 +8,8 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
+
+mod common;
 use research::campaign::run_station_with;
 
 fn main() -> Result<()> {
@@ -26,15 +28,7 @@ fn main() -> Result<()> {
                 o.effectiveness.as_slice()
             );
             for d in &o.diagnoses {
-                println!(
-                    "  {:?} {}: {:.2} at {:.2} s (onset {:.2} s, S {:.1})",
-                    d.kind,
-                    control::fdi::names(d.thrusters),
-                    d.effectiveness,
-                    d.at,
-                    d.onset,
-                    d.statistic
-                );
+                common::print_declaration(d);
             }
         }
     }
