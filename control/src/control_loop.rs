@@ -77,6 +77,12 @@ pub struct Step {
 /// stays while the probe runs (see the module header, "The probe's band").
 pub const PROBE_SEPARATION: f64 = 5.0;
 
+/// The highest bandwidth a noise-scheduled observer may have while a probe of
+/// `frequency` (Hz) runs: `2 pi frequency / PROBE_SEPARATION` (rad/s).
+pub fn probe_ceiling(frequency: f64) -> f64 {
+    std::f64::consts::TAU * frequency / PROBE_SEPARATION
+}
+
 /// Observer, law, fault detector, probe and allocation.
 #[derive(Debug, Clone)]
 pub struct ControlLoop {
@@ -122,13 +128,17 @@ impl ControlLoop {
     /// Keeps a noise-scheduled observer below the probe's band while the probe runs
     /// (see the module header).
     fn tell_ceiling(&mut self) {
-        let ceiling = match &self.detector {
-            Some(d) if self.detection.enabled && d.config().probe_amplitude > 0.0 => {
-                std::f64::consts::TAU * d.config().probe_frequency / PROBE_SEPARATION
-            }
-            _ => f64::INFINITY,
-        };
+        let ceiling = self
+            .probing()
+            .map_or(f64::INFINITY, |d| probe_ceiling(d.config().probe_frequency));
         self.controller.set_bandwidth_ceiling(ceiling);
+    }
+
+    /// The detector, when its probe runs (detection on, a probe amplitude above 0).
+    fn probing(&self) -> Option<&Detector> {
+        self.detector
+            .as_ref()
+            .filter(|d| self.detection.enabled && d.config().probe_amplitude > 0.0)
     }
 
     /// Tells the controller the thrusters' capability per axis under the allocation's
@@ -371,11 +381,9 @@ impl ControlLoop {
     }
 
     fn with_probe(&self, t: f64, a: Allocation) -> Allocation {
-        match &self.detector {
-            Some(d) if self.detection.enabled && d.config().probe_amplitude > 0.0 => {
-                self.allocator.add_within_limits(&a, &d.probe(t))
-            }
-            _ => a,
+        match self.probing() {
+            Some(d) => self.allocator.add_within_limits(&a, &d.probe(t)),
+            None => a,
         }
     }
 }

@@ -192,8 +192,7 @@ fn the_noise_scheduled_observer_stays_below_the_probe() {
         enabled: true,
         reallocate: true,
     };
-    let ceiling =
-        std::f64::consts::TAU * fdi.probe_frequency / control::control_loop::PROBE_SEPARATION;
+    let ceiling = control::control_loop::probe_ceiling(fdi.probe_frequency);
     let mut lp = ControlLoop::new(&spec, vehicle(), &frame, Some((fdi, detection)));
     let traj = PaperTrajectory;
     let manual = Manual::default();
