@@ -152,9 +152,10 @@ fn guided_streams_eq34_like_the_paper() {
         }
     }
     let rmset = sq.sqrt();
-    // The in-process FADSC+FAESO figure of Scenario 1 is 1.614 (README); the daemon
-    // shapes the initial step, and must stay within 25%.
-    assert!((rmset - 1.614).abs() < 0.25 * 1.614, "RMSET {rmset}");
+    // The in-process figure of the default, FADSC+NRESO, in Scenario 1 is 1.451
+    // (docs/controller-research.md); the daemon shapes the initial step, and must stay
+    // within 25%.
+    assert!((rmset - 1.451).abs() < 0.25 * 1.451, "RMSET {rmset}");
 }
 
 #[test]

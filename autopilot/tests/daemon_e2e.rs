@@ -196,7 +196,7 @@ fn check_config_prints_every_problem_with_its_field() {
         )
         .replace("rate_hz = 200.0", "rate_hz = -2.0")
         .replace("gain = 0.5", "gain = 7.0")
-        .replace("controller = \"FADSC+FAESO\"", "controller = \"LQR\"")
+        .replace("controller = \"FADSC+NRESO\"", "controller = \"LQR\"")
         .replace("\"udpout:127.0.0.1:14550\"", "\"carrier-pigeon\"");
     let path = std::env::temp_dir().join(format!("bad-autopilot-{}.toml", std::process::id()));
     std::fs::write(&path, bad).unwrap();

@@ -71,3 +71,48 @@ fn a_five_metre_fix_spike_does_not_move_the_estimate() {
     assert!(d < 5e-3, "{d}");
     assert!((spiked.horizontal_max - clean.horizontal_max).abs() < 0.01);
 }
+
+/// FADSC+NRESO at the station on the sensor suite, thruster 3 switched off at about
+/// 30 s, the detector on with `model_error_prior = prior`: the first declaration.
+fn lost_thruster(inp: &Inputs, seed: u64, prior: f64) -> control::fdi::Diagnosis {
+    let spec = inp.paper.controller("FADSC+NRESO").expect("the scheme");
+    let mut sc = inp.station.clone();
+    let at = 30.0 + seed as f64 * 0.37;
+    sc.faults = vec![plant_sim::Fault::loss(2, 1.0, at)];
+    let mut s = inp.setup(&sc, &spec, Feed::Realistic(0.2), seed, at + 5.0);
+    let mut fdi = inp.fdi;
+    fdi.model_error_prior = prior;
+    s.fdi = Some(fdi);
+    let f = run(
+        &s,
+        &Station {
+            depth: 2.0,
+            ramp: 8.0,
+        },
+    );
+    *f.diagnoses.first().expect("a declaration")
+}
+
+/// The law makes up for a lost thruster within the test's window, so the told wrench
+/// answers the fault; the model-error term's prior keeps it from taking the fault's
+/// signature (docs/fault-detection.md, "The background's priors").
+#[test]
+fn a_loss_the_law_makes_up_for_at_once_is_still_named() {
+    let inp = inputs();
+    for seed in [1, 3] {
+        let shipped = lost_thruster(&inp, seed, inp.fdi.model_error_prior);
+        let free = lost_thruster(&inp, seed, 10.0);
+        assert_eq!(shipped.thrusters, 1 << 2, "seed {seed}: {shipped:?}");
+        assert_eq!(
+            shipped.kind,
+            control::fdi::Kind::Dead,
+            "seed {seed}: {shipped:?}"
+        );
+        assert!(
+            shipped.statistic > 1.25 * free.statistic,
+            "seed {seed}: {} against {} with the coefficient free",
+            shipped.statistic,
+            free.statistic
+        );
+    }
+}

@@ -3,7 +3,7 @@
 
 /// Keys of `config/fdi.toml` without a parameter: they shape the detector (its window,
 /// observer and statistics), which is built once at start.
-pub const FDI_FIXED: [&str; 22] = [
+pub const FDI_FIXED: [&str; 23] = [
     "observer_bandwidth",
     "sample_period",
     "window",
@@ -16,6 +16,7 @@ pub const FDI_FIXED: [&str; 22] = [
     "cascade_time",
     "degree",
     "model_error_term",
+    "model_error_prior",
     "consistency",
     "min_change",
     "confirm",

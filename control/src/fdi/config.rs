@@ -51,6 +51,15 @@ pub struct FdiConfig {
     /// Include the applied wrench, through the observer, in the background (absorbs
     /// a model error proportional to the command, e.g. a wrong mass).
     pub model_error_term: bool,
+    /// Prior standard deviation of that term's coefficient in a window (fraction of the
+    /// told wrench). The term is fitted per window, but a closed loop's told wrench
+    /// answers a fault too (the law makes up for the lost thrust), so a coefficient free
+    /// to take any value absorbs part of every fault; the prior lets the coefficient
+    /// range over the model errors the vehicle may have (0.3: the ±30 % parameter
+    /// uncertainty the controllers are designed for) and counts it in the statistic's
+    /// covariance (see `glr`). 10 leaves it practically free.
+    #[serde(default = "default_model_error_prior")]
+    pub model_error_prior: f64,
     /// GLR statistic above which a change is declared.
     pub threshold: f64,
     /// A thruster's change must explain at least this fraction of what a change of
@@ -99,6 +108,10 @@ fn default_cascade_time() -> f64 {
     10.0
 }
 
+fn default_model_error_prior() -> f64 {
+    0.3
+}
+
 /// `FdiConfig::TUNABLES` entry `f(field, param, min, max, unit, description)`.
 const fn f(
     field: &'static str,
@@ -141,7 +154,7 @@ impl FdiConfig {
     /// Every key of the file, in field order: the one declaration [`Self::check`] reads.
     /// Only [`Self::THRESHOLD`] and [`Self::PROBE_AMPLITUDE`] are parameters: the rest
     /// shape the detector, which is built once at start.
-    pub const TUNABLES: [Tunable; 24] = [
+    pub const TUNABLES: [Tunable; 25] = [
         f(
             "observer_bandwidth",
             "",
@@ -221,6 +234,14 @@ impl FdiConfig {
             "model_error_term",
             "",
             "the applied wrench in the background",
+        ),
+        f(
+            "model_error_prior",
+            "",
+            0.0,
+            10.0,
+            "",
+            "prior spread of the model-error coefficient",
         ),
         Self::THRESHOLD,
         f(
@@ -318,6 +339,7 @@ impl FdiConfig {
             "cascade_time" => self.cascade_time,
             "degree" => self.degree as f64,
             "model_error_term" => flag(self.model_error_term),
+            "model_error_prior" => self.model_error_prior,
             "threshold" => self.threshold,
             "consistency" => self.consistency,
             "min_change" => self.min_change,

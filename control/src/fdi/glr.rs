@@ -156,18 +156,15 @@ impl Detector {
         // wrench seen through the observer (a model error, a wrong mass above all, shows
         // as a residual proportional to it, abrupt when the command is), and on the
         // inertial residual the velocity through it: `Regressors`.
-        let mut g: Regressors = [[[0.0; DOF]; MAX_SAMPLES]; 2];
+        //
+        // The residual scale per channel: the configured floor, or what the measured
+        // noise puts in the residual as the test sees it (see `noise`), whichever is
+        // larger, under the one learned from healthy windows.
+        let noise = self.noise_variance();
         for c in 0..DOF {
-            let told = |j: usize| self.told_wrenches[self.at(j)][c];
-            let scale = self.config.sigma[c].max(1e-9);
-            if self.config.model_error_term {
-                self.regressor(&mut g, 0, c, told, a, 1e-3 * scale);
-            }
-            if self.inertial_in_use {
-                // m/s: a velocity that changes by less tells nothing of a slope.
-                let velocity = |j: usize| self.velocities[self.at(j)][c];
-                self.regressor(&mut g, 1, c, velocity, a, 1e-6);
-            }
+            let floor = (self.config.sigma[c] * self.config.sigma[c])
+                .max(self.config.noise_margin * noise[c]);
+            self.channel_weight[c] = 1.0 / self.learned_variance[c].max(floor);
         }
         // The residual less the faults already known, `B F_w[(e_hat(t) - 1) f]`.
         let mut rc = [[0.0; DOF]; MAX_SAMPLES];
@@ -177,20 +174,38 @@ impl Detector {
                 row[c] = self.residuals[i][c] - self.known_residuals[i][c];
             }
         }
+        let mut g: Regressors = [[[0.0; DOF]; MAX_SAMPLES]; 2];
+        for c in 0..DOF {
+            let told = |j: usize| self.told_wrenches[self.at(j)][c];
+            let scale = self.config.sigma[c].max(1e-9);
+            let mut shrink = 1.0;
+            if self.config.model_error_term {
+                let norm = self.regressor(&mut g, 0, c, told, a, 1e-3 * scale);
+                shrink = self.model_error_shrink(norm, c);
+            }
+            if self.inertial_in_use {
+                // m/s: a velocity that changes by less tells nothing of a slope.
+                let velocity = |j: usize| self.velocities[self.at(j)][c];
+                let norm = self.regressor(&mut g, 1, c, velocity, a, 1e-6);
+                let level = (0..n).map(|j| rc[j][c]).sum::<f64>().abs() / n as f64;
+                let v = self.velocity_shrink(norm, level, c);
+                for row in g[1].iter_mut().take(n) {
+                    row[c] *= v.sqrt();
+                }
+            }
+            // After the velocity's column is made orthogonal to the unit one.
+            for row in g[0].iter_mut().take(n) {
+                row[c] *= shrink.sqrt();
+            }
+        }
         // Residual without its background.
         let mut rt = [[0.0; DOF]; MAX_SAMPLES];
-        // The floor: the configured one, or what the measured noise puts in the
-        // residual as the test sees it (see `noise`), whichever is larger.
-        let noise = self.noise_variance();
         for c in 0..DOF {
             let x = std::array::from_fn(|j| rc[j][c]);
             let v = self.without_background(&x, &g, c);
             for (j, row) in rt.iter_mut().enumerate().take(n) {
                 row[c] = v[j];
             }
-            let floor = (self.config.sigma[c] * self.config.sigma[c])
-                .max(self.config.noise_margin * noise[c]);
-            self.channel_weight[c] = 1.0 / self.learned_variance[c].max(floor);
         }
         let (first, last) = self.onsets();
         let ms = self.projected_variance(&rt, &g, first, last, a);
@@ -378,7 +393,7 @@ impl Detector {
         x: impl Fn(usize) -> f64,
         a: f64,
         min: f64,
-    ) {
+    ) -> f64 {
         let n = self.window_len;
         let mut col = [0.0; MAX_SAMPLES];
         let mut filter = Filter3::steady(x(0));
@@ -407,6 +422,42 @@ impl Detector {
             for j in 0..n {
                 g[r][j][c] = col[j] / norm.sqrt();
             }
+            return norm.sqrt();
+        }
+        0.0
+    }
+
+    /// The factor `s` on the model-error term's projection in channel `c`, its column
+    /// of norm `norm` (N): the term's coefficient has the prior `N(0, p^2)`
+    /// (`model_error_prior`), so along the unit column the residual carries
+    /// `b ~ N(0, (p norm)^2)` on top of noise of variance `v` (the channel's scale
+    /// squared). Its covariance `v I + (p norm)^2 u u'` has the inverse
+    /// `(I - s u u') / v` with `s = (p norm)^2 / ((p norm)^2 + v)`: scaling the unit
+    /// column by `sqrt(s)` makes the projection `x - s u u' x` and the energies
+    /// `y' y - s (u' y)^2` of the generalised least-squares statistic. `s -> 1` is the
+    /// coefficient fitted freely, `s = 0` no term.
+    fn model_error_shrink(&self, norm: f64, c: usize) -> f64 {
+        self.shrink((self.config.model_error_prior * norm).powi(2), c)
+    }
+
+    /// The factor on the velocity term's projection in channel `c`, its column of norm
+    /// `norm` (m/s), where the residual's mean magnitude is `level` (N, N m): as for
+    /// the model error, with the prior standard deviation of the slope the drag's slope
+    /// at that force, `sqrt(d_lin^2 + 4 d_quad level)` (N s/m; the nominal model's
+    /// `d_lin v + d_quad v^2 = level` solved for `v`, put in `d_lin + 2 d_quad v`).
+    fn velocity_shrink(&self, norm: f64, level: f64, c: usize) -> f64 {
+        let (lin, quad) = (self.vehicle.linear[c], self.vehicle.quadratic[c]);
+        let slope = (lin * lin + 4.0 * quad * level).sqrt();
+        self.shrink((slope * norm).powi(2), c)
+    }
+
+    /// `prior / (prior + v)`, `v` channel `c`'s variance; 0 without a prior.
+    fn shrink(&self, prior: f64, c: usize) -> f64 {
+        let variance = 1.0 / self.channel_weight[c];
+        if prior > 0.0 {
+            prior / (prior + variance)
+        } else {
+            0.0
         }
     }
 }

@@ -105,6 +105,7 @@ impl Detector {
             }
             if group.count_ones() > 1 {
                 self.resolving_until = t + self.config.resolve_time;
+                self.resolving_change = (c.change, c.statistic);
             }
             self.update_probe();
             let e = self.belief[best];

@@ -208,6 +208,10 @@ pub struct Detector {
     now: f64,
     /// Until when (s) the share test sorts out a group's loss (-inf = no group).
     resolving_until: f64,
+    /// The group's declaration being sorted out: its change if one thruster had lost it
+    /// all, and its statistic. The loss moved onto one thruster is known no better than
+    /// that declaration measured it (see `take_share`).
+    resolving_change: (f64, f64),
     /// Samples in a test's window.
     window_len: usize,
     /// Samples in the ring so far (up to `MAX_SAMPLES`).
@@ -292,6 +296,7 @@ impl Detector {
             pending_share: None,
             now: f64::NEG_INFINITY,
             resolving_until: f64::NEG_INFINITY,
+            resolving_change: (0.0, 0.0),
             window_len: n,
             buffered: 0,
             next_slot: 0,

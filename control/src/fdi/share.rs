@@ -150,7 +150,15 @@ impl Detector {
         self.pending_share = None;
         let onset = self.belief_onset[s.from].max(self.belief_onset[s.to]);
         let mut e_from = self.belief[s.from] - s.delta;
-        if super::diagnosis::is_dead(e_from, s.delta, s.statistic, self.config.dead_below) {
+        // Dead by this test's evidence, or, when the twin is left healthy and `from`
+        // takes the group's whole loss, by the group's declaration's: that loss is
+        // known only as well as the declaration measured it.
+        let (change, statistic) = self.resolving_change;
+        let whole = self.belief[s.to] + s.delta >= 1.0 - 1e-9;
+        let dead_below = self.config.dead_below;
+        if super::diagnosis::is_dead(e_from, s.delta, s.statistic, dead_below)
+            || (whole && super::diagnosis::is_dead(e_from, change, statistic, dead_below))
+        {
             e_from = 0.0;
         }
         // The group's total is what its declaration measured: what `from` loses, `to`
