@@ -2,7 +2,7 @@
 //! channels: fuzzy bandwidth and rho, observer update with the nominal model f(x_hat),
 //! control law, thruster allocation; with the fault detector too; and one test of the
 //! detector alone; FADSC+RFAESO, the rate-extended observer, and FADSC+NRESO, the
-//! candidate default (issue 13's target: at most 1.5 times FADSC+FAESO's step). Target
+//! daemon's default (issue 13's target: at most 1.5 times FADSC+FAESO's step). Target
 //! (issue 2): median <= 1 us for the step without the detector.
 
 use std::hint::black_box;

@@ -56,7 +56,7 @@ pub fn names(mask: u8) -> String {
 /// afterwards: the change to zero is smaller than `min_change`, so it is never declared,
 /// and the allocation keeps asking that thruster for `1 / e` times its share. A fast
 /// disturbance observer makes up for a lost thruster within the test's window, and the
-/// estimate of a dead thruster then spreads over 0-0.2 (docs/fault-detection.md).
+/// estimate of a dead thruster then spreads over 0-0.11 (docs/fault-detection.md).
 pub(super) const DEAD_WITHIN: f64 = 2.0;
 
 /// Whether effectiveness `e`, estimated with the change `de` at statistic `s`, is to
