@@ -206,3 +206,40 @@ fn candidates_run_beside_the_baselines_and_a_duplicate_name_is_refused() {
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(err.contains("is already in the controllers file"), "{err}");
 }
+
+/// Held-out case 684 (seed 1): T200 frame, thruster 2 loses 99 % at 6.4 s with the
+/// thrusters saturated most of the time. The detector first reports "2 or 4"; a loss of
+/// thruster 1 fitted just above the threshold a second later is the detector's fault,
+/// as after a declared loss (`fdi::guard`): switched off, it left two horizontal
+/// thrusters out and the run at RMSET 28.6.
+#[test]
+fn after_an_ambiguous_loss_another_thruster_is_not_switched_off() {
+    let inputs = run::Inputs::embedded().expect("embedded inputs");
+    let c = cases::generate(1, 684, 60.0);
+    assert_eq!(c.fault.map(|f| f.thruster), Some(1), "{c:?}");
+    let spec = run::schemes(None)
+        .expect("the embedded schemes")
+        .into_iter()
+        .find(|s| s.name == "FADSC+NRESO")
+        .expect("the default");
+    let reference = run::Transformed {
+        inner: guidance::PaperTrajectory,
+        angle: -c.direction_deg.to_radians(),
+        speed: run::path_speed(c.frame),
+    };
+    let opts = research::sim::RunOptions {
+        duration: 60.0,
+        seed: c.seed,
+        record_every: 1000,
+        fdi: Some(inputs.fdi),
+        reallocate: true,
+    };
+    let r = research::sim::run(&inputs.scenario(&c), &spec, &reference, &opts).expect("run");
+    let d = &r.fdi.expect("the detector ran").diagnoses;
+    let losses: Vec<_> = d
+        .iter()
+        .filter(|d| matches!(d.kind, control::fdi::Kind::Dead | control::fdi::Kind::Fault))
+        .collect();
+    assert!(!losses.is_empty(), "{d:?}");
+    assert!(losses.iter().all(|d| d.thrusters == 1 << 1), "{d:?}");
+}

@@ -5,7 +5,8 @@
 //! nothing changed (the allocation stays as it was), when
 //!
 //! * it names a thruster outside the previous loss's set less than `cascade_time` s
-//!   after that loss (or after a previous inconsistency): independent thrusters seldom
+//!   after that loss (or after a previous inconsistency, or after a loss reported as
+//!   ambiguous, whose set is the thrusters it named): independent thrusters seldom
 //!   fail within seconds of each other, a detector fooled by something it does not
 //!   model does;
 //! * the thrusters left in use would no longer span the four degrees of freedom

@@ -77,6 +77,11 @@ impl Detector {
             at: t,
             statistic: c.statistic,
         };
+        if c.ambiguous && c.change < 0.0 {
+            // A loss somewhere in the reported set: the guard holds a loss of a thruster
+            // outside it soon after as it holds one after a declared loss (`guard`).
+            self.note_loss(t, c.mask);
+        }
         if !c.ambiguous {
             // Shared equally within a group of identical columns.
             let share = c.change / f64::from(group.count_ones());

@@ -5,7 +5,8 @@
 //! `faults.md` (tables) and `faults.json` (every run). `--noise-sigma S` sets the
 //! position noise to S m and the yaw noise to S rad (the paper's: 1e-5). Station
 //! keeping in a current (`--station-scenario`, the vectored frame) is run too: fault
-//! free, and with a 75 % loss of thruster 2.
+//! free, and with a 75 % loss of thruster 2. Every run flies FADSC+FAESO, or the
+//! scheme `--scheme NAME` names.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -57,6 +58,10 @@ struct Cli {
     /// [15, 40] s; 0 = none.
     #[arg(long, default_value_t = 10)]
     station_seeds: u64,
+    /// The control scheme every run flies (a name of `config/controllers.toml`); the
+    /// campaign's documented figures are FADSC+FAESO's, the paper's scheme.
+    #[arg(long, default_value = "FADSC+FAESO")]
+    scheme: String,
     /// Trace one case: THRUSTER(1-6, 0 = none),LOSS,SCALE,DELTA,SEED,FAULT_TIME (the
     /// middle of the trace), optionally DISTURBANCE_START (s).
     #[arg(long)]
@@ -103,7 +108,7 @@ fn real_main(cli: Cli) -> Result<()> {
             s.noise.sigma_yaw = n;
         }
     }
-    let spec = inputs.controller("FADSC+FAESO")?;
+    let spec = inputs.controller(&cli.scheme)?;
     let threads = cli
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -142,11 +147,12 @@ fn real_main(cli: Cli) -> Result<()> {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "# Thruster fault detection campaign\n\nFADSC+FAESO tracking eq (34) on the paper frame, \
+        "# Thruster fault detection campaign\n\n{} tracking eq (34) on the paper frame, \
          eq (32) disturbance at s in {{50, 200, 300}}, with and without 30 % parameter \
          uncertainty; a fault of each thruster, loss in {{30, 50, 75, 100}} %, at a time drawn \
          in [5, 40] s; noise seeds 1..={}; a fault not declared within {} s is missed. \
          Measurement noise: {}. Detector: `{}`, {}.\n",
+        cli.scheme,
         cli.seeds,
         campaign::HORIZON,
         cli.noise_sigma

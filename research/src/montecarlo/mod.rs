@@ -11,12 +11,14 @@
 //! * `output`: an output directory, written from its lines alone;
 //! * `merge`: shard directories into one, byte-identical to an unsharded run;
 //! * `summary`: the tables of `summary.md`;
+//! * `margin`: the default's RMSET against the lowest of the others', case by case;
 //! * `plot`: the Pareto SVGs.
 //!
 //! Deterministic: a row depends only on (master seed, case index, scheme, duration),
 //! never on the thread count or the shard split.
 
 pub mod cases;
+pub mod margin;
 pub mod merge;
 pub mod meta;
 pub mod output;

@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use super::cases::NOISE_BUCKETS;
+use super::margin::{Margin, margin};
 use super::meta::{Meta, Record};
 use crate::campaign::quantile;
 
@@ -42,6 +43,8 @@ pub struct Group {
     pub cases: usize,
     /// Per scheme, in the campaign's order.
     pub schemes: Vec<SchemeStats>,
+    /// The default's RMSET against the lowest of the others'.
+    pub margin: Option<Margin>,
 }
 
 /// The complete cases of `records` (every scheme present), each as its rows in
@@ -106,6 +109,7 @@ pub fn group(meta: &Meta, label: &str, cases: &[&Vec<&Record>]) -> Group {
         label: label.to_string(),
         cases: cases.len(),
         schemes,
+        margin: margin(meta, cases),
     }
 }
 
@@ -211,6 +215,7 @@ pub fn markdown(meta: &Meta, records: &[Record]) -> String {
             s.refused
         );
     }
+    margin_table(&mut md, meta, &gs);
     let _ = writeln!(md, "\n## By scenario, frame and noise decade\n");
     let _ = writeln!(
         md,
@@ -242,4 +247,35 @@ pub fn markdown(meta: &Meta, records: &[Record]) -> String {
         }
     }
     md
+}
+
+/// The table of the default's margins, one row per group that has one.
+fn margin_table(md: &mut String, meta: &Meta, gs: &[Group]) {
+    if gs.iter().all(|g| g.margin.is_none()) {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "\n## {}'s margin\n\nPer case, its RMSET divided by the lowest RMSET of the other \
+         schemes (below 1: it is lowest, by that factor; nearest-rank quantiles).\n\n| group | \
+         cases | p05 | median | p95 | at most 1 % above the lowest | at most 2 % above | \
+         median over t >= 10 s |\n|---|---:|---:|---:|---:|---:|---:|---:|",
+        meta.default
+    );
+    for g in gs {
+        if let Some(m) = &g.margin {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                g.label,
+                g.cases,
+                fig(m.ratio[0], 3),
+                fig(m.ratio[1], 3),
+                fig(m.ratio[2], 3),
+                pct(m.within[0], g.cases),
+                pct(m.within[1], g.cases),
+                fig(m.ratio_10, 3)
+            );
+        }
+    }
 }

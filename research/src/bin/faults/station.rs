@@ -68,7 +68,7 @@ pub fn station_table(
 ) {
     let _ = writeln!(
         md,
-        "## Station keeping in a current\n\n`{}` ({}), noise {:e} m / {:e} rad: FADSC+FAESO \
+        "## Station keeping in a current\n\n`{}` ({}), noise {:e} m / {:e} rad: {} \
          holding (0, 0, {} m, 0), reached from the surface in {} s; fault free for {} s, \
          or thruster 2 losing 75 % at a time drawn in [15, 40] s (a loss not declared \
          within {} s is missed); seeds 1..={}. Excursion: largest horizontal distance of \
@@ -81,6 +81,7 @@ pub fn station_table(
         station.frame.name,
         station.noise.sigma_position,
         station.noise.sigma_yaw,
+        cli.scheme,
         campaign::STATION_DEPTH,
         campaign::STATION_RAMP,
         STATION_DURATION,
