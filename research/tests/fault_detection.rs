@@ -2,7 +2,7 @@
 //! campaign): a few cases of its grid, each with what it must show.
 
 use control::fdi::{FdiConfig, Kind};
-use research::campaign::{Case, run_case, run_station};
+use research::campaign::{Case, Outcome, run_case, run_station};
 use research::paper::Inputs;
 
 fn setup() -> (plant_sim::Scenario, control::ControllerSpec, FdiConfig) {
@@ -29,6 +29,16 @@ fn case(thruster: usize, loss: f64, scale: f64, uncertainty: f64, fault_time: f6
     }
 }
 
+/// A loaded case (10 N or more lost at once), declared within 1 s and isolated right.
+fn declared_within_a_second(c: &Case, o: &Outcome) {
+    assert!(o.step >= 10.0, "{c:?} is a loaded case: {} N lost", o.step);
+    let delay = o
+        .delay
+        .unwrap_or_else(|| panic!("{c:?} missed: {:?}", o.diagnoses));
+    assert!(delay <= 1.0, "{c:?}: {delay} s");
+    assert!(o.correct(), "{c:?}: {:?}", o.diagnoses);
+}
+
 #[test]
 fn loaded_faults_are_declared_fast_and_isolated() {
     let (base, spec, cfg) = setup();
@@ -38,19 +48,37 @@ fn loaded_faults_are_declared_fast_and_isolated() {
         case(4, 0.75, 50.0, 0.0, 20.0),
     ] {
         let o = run_case(&base, &spec, &cfg, &c, true);
-        assert!(o.step >= 10.0, "{c:?} is a loaded case: {} N lost", o.step);
+        declared_within_a_second(&c, &o);
         assert_eq!(o.false_alarms, 0, "{c:?}");
-        let delay = o
-            .delay
-            .unwrap_or_else(|| panic!("{c:?} missed: {:?}", o.diagnoses));
-        assert!(delay <= 1.0, "{c:?}: {delay} s");
-        assert!(o.correct(), "{c:?}: {:?}", o.diagnoses);
         assert!(
             (o.estimate - (1.0 - c.loss)).abs() <= 0.2,
             "{c:?}: estimate {}",
             o.estimate
         );
     }
+}
+
+/// Under 30 % parameter uncertainty the observer reads a total loss as an effectiveness
+/// of about -0.43 (`fdi`'s `glr`, `PLAUSIBLE`). Under FADSC+NRESO, the daemon's
+/// default, the fit of this loss passes -0.25 before its onset is confirmed: a test
+/// that judged only -0.25..1.25 never declared it.
+#[test]
+fn a_total_loss_read_through_the_inertia_error_is_declared_under_the_default() {
+    let (base, _, cfg) = setup();
+    let spec = Inputs::embedded()
+        .unwrap()
+        .controller("FADSC+NRESO")
+        .unwrap();
+    let c = case(1, 1.0, 200.0, -0.3, 6.77);
+    let o = run_case(&base, &spec, &cfg, &c, true);
+    declared_within_a_second(&c, &o);
+    assert!(
+        o.diagnoses
+            .iter()
+            .any(|d| d.kind == Kind::Dead && d.thrusters == 1),
+        "{:?}",
+        o.diagnoses
+    );
 }
 
 #[test]

@@ -8,6 +8,13 @@ use model::{DOF, THRUSTERS, Vector4};
 
 use super::{Detector, MAX_SAMPLES, Regressors};
 
+/// The effectiveness a fit may imply and still be judged; outside it the regressor is
+/// too small to judge by. The observer reads a change `de` as `k de`, with `k` the
+/// nominal over the true inertia: up to 1 / 0.7 = 1.43 under the ±30 % parameter
+/// uncertainty the controllers are designed for. A thruster lost whole can thus read as
+/// -0.43, and one recovering whole as 1.43; the range leaves a margin beyond both.
+const PLAUSIBLE: std::ops::RangeInclusive<f64> = -0.5..=1.5;
+
 /// Per thruster: the largest statistic over the onsets, its change and onset index;
 /// and per channel the variance along a change's time course (`projected_variance`).
 pub(super) struct Evaluation {
@@ -248,8 +255,7 @@ impl Detector {
                     continue;
                 }
                 let e_new = self.belief[k] + num / den;
-                if !(-0.25..=1.25).contains(&e_new) {
-                    // Not a physical effectiveness: a regressor too small to judge by.
+                if !PLAUSIBLE.contains(&e_new) {
                     continue;
                 }
                 if s > stat[k] {
