@@ -8,7 +8,6 @@ use anyhow::{Context, Result};
 
 mod common;
 use research::montecarlo::{DURATION, cases, run};
-use research::sim::RunOptions;
 
 /// Keep one sample every this many 1 ms steps (0.25 s).
 const EVERY: usize = 250;
@@ -42,19 +41,7 @@ fn main() -> Result<()> {
             "== {}: t, error x y z psi, bandwidth x y z psi, wrench X Y Z N",
             spec.name
         );
-        let reference = run::Transformed {
-            inner: guidance::PaperTrajectory,
-            angle: -c.direction_deg.to_radians(),
-            speed: run::path_speed(c.frame),
-        };
-        let opts = RunOptions {
-            duration: DURATION,
-            seed: c.seed,
-            record_every: EVERY,
-            fdi: c.fault.map(|_| inputs.fdi),
-            reallocate: c.fault.is_some(),
-        };
-        let r = research::sim::run(&inputs.scenario(&c), spec, &reference, &opts)?;
+        let r = run::fly(&inputs.scenario(&c), &inputs, &c, spec, DURATION, EVERY)?;
         for s in r.samples.iter().filter(|s| s.t <= UNTIL) {
             let e = s.truth - s.reference;
             let (w, f) = (s.bandwidth, s.body);

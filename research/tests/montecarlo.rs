@@ -222,19 +222,7 @@ fn after_an_ambiguous_loss_another_thruster_is_not_switched_off() {
         .into_iter()
         .find(|s| s.name == "FADSC+NRESO")
         .expect("the default");
-    let reference = run::Transformed {
-        inner: guidance::PaperTrajectory,
-        angle: -c.direction_deg.to_radians(),
-        speed: run::path_speed(c.frame),
-    };
-    let opts = research::sim::RunOptions {
-        duration: 60.0,
-        seed: c.seed,
-        record_every: 1000,
-        fdi: Some(inputs.fdi),
-        reallocate: true,
-    };
-    let r = research::sim::run(&inputs.scenario(&c), &spec, &reference, &opts).expect("run");
+    let r = run::fly(&inputs.scenario(&c), &inputs, &c, &spec, 60.0, 0).expect("run");
     let d = &r.fdi.expect("the detector ran").diagnoses;
     let losses: Vec<_> = d
         .iter()

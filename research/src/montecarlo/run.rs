@@ -18,9 +18,9 @@ use plant_sim::{Disturbance, Scenario};
 
 use super::cases::{Case, FrameKind, noise_bucket};
 use crate::Error;
-use crate::sim::{RunOptions, run};
-use control::ControllerSpec;
+use crate::sim::{RunOptions, RunResult, run};
 use control::fdi::FdiConfig;
+use control::{ControllerSpec, StepError};
 
 /// What the campaign reads besides the controllers: embedded at build time.
 const EMBEDDED: model::embedded::Embedded = model::embed_config!(
@@ -265,10 +265,17 @@ impl Row {
     }
 }
 
-/// Runs `case` with `spec` for `duration` s: the detector (with reallocation) on in
-/// Scenario 3 only, as the paper runs Scenarios 1 and 2 without one.
-pub fn run_one(inputs: &Inputs, case: &Case, spec: &ControllerSpec, duration: f64) -> Row {
-    let s = inputs.scenario(case);
+/// Flies `case` (its scenario `s`, from [`Inputs::scenario`]) with `spec` for
+/// `duration` s, keeping a sample every `record_every` steps: the detector (with
+/// reallocation) on in Scenario 3 only, as the paper runs Scenarios 1 and 2 without one.
+pub fn fly(
+    s: &Scenario,
+    inputs: &Inputs,
+    case: &Case,
+    spec: &ControllerSpec,
+    duration: f64,
+    record_every: usize,
+) -> Result<RunResult, StepError> {
     let reference = Transformed {
         inner: PaperTrajectory,
         angle: -case.direction_deg.to_radians(),
@@ -277,10 +284,16 @@ pub fn run_one(inputs: &Inputs, case: &Case, spec: &ControllerSpec, duration: f6
     let opts = RunOptions {
         duration,
         seed: case.seed,
-        record_every: 0,
+        record_every,
         fdi: case.fault.map(|_| inputs.fdi),
         reallocate: case.fault.is_some(),
     };
+    run(s, spec, &reference, &opts)
+}
+
+/// Runs `case` with `spec` for `duration` s ([`fly`]) and keeps its row.
+pub fn run_one(inputs: &Inputs, case: &Case, spec: &ControllerSpec, duration: f64) -> Row {
+    let s = inputs.scenario(case);
     let mut row = Row {
         case: case.index,
         scheme: spec.name.clone(),
@@ -293,7 +306,7 @@ pub fn run_one(inputs: &Inputs, case: &Case, spec: &ControllerSpec, duration: f6
         int: f64::NAN,
         saturated: f64::NAN,
     };
-    if let Ok(r) = run(&s, spec, &reference, &opts) {
+    if let Ok(r) = fly(&s, inputs, case, spec, duration, 0) {
         let m = r.metrics;
         let steps = (m.duration / s.sensor_period).round().max(1.0);
         row.rmset = m.rmset;
