@@ -10,7 +10,8 @@
 //! * [`montecarlo`]: every scheme on randomized cases, sharded (binary `campaign`);
 //! * [`pool`]: the runs spread over threads;
 //! * [`sensing`]: the campaign under realistic sensing (binary `sensing`);
-//! * [`progress`]: the progress bars of the long phases (stderr, a terminal only).
+//! * [`progress`]: the progress bars of the long phases (stderr, a terminal only);
+//! * [`tune`]: the optimiser of a scheme's factors on training cases (`campaign tune`).
 
 pub mod campaign;
 pub mod missions;
@@ -20,6 +21,7 @@ pub mod pool;
 pub mod progress;
 pub mod sensing;
 pub mod sim;
+pub mod tune;
 
 /// Errors of the research crate.
 #[derive(Debug, thiserror::Error)]

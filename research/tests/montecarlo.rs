@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use research::montecarlo::{self, Options, cases, merge, output, run, shard::Shard};
+use research::montecarlo::{self, Options, cases, merge, output, run, select, shard::Shard};
 
 const DURATION: f64 = 1.5;
 
@@ -95,6 +95,31 @@ fn shards_merged_are_byte_identical_to_one_run() {
     ];
     let e = merge::merge(&dir("twice"), &twice).unwrap_err().to_string();
     assert!(e.contains("twice"), "{e}");
+}
+
+#[test]
+fn a_selection_is_byte_identical_to_a_run_of_the_schemes_kept() {
+    let inputs = run::Inputs::embedded().unwrap();
+    let all = dir("select-all");
+    montecarlo::run_campaign(&inputs, &opts(3, Shard::WHOLE, 2), &all).unwrap();
+    let drop = ["FADSC+NRESO".to_string(), "PD".to_string()];
+    let mut o = opts(3, Shard::WHOLE, 2);
+    o.schemes.retain(|s| !drop.contains(&s.name));
+    o.default = "ASTSMC".to_string();
+    let kept = dir("select-kept");
+    montecarlo::run_campaign(&inputs, &o, &kept).unwrap();
+    let selected = dir("select-selected");
+    select::select(&selected, &all, &drop, "ASTSMC").unwrap();
+    let (a, b) = (files(&kept), files(&selected));
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert!(x.0 == y.0 && x.1 == y.1, "{} differs", x.0);
+    }
+    // A default left out, or a scheme the campaign does not have, is refused.
+    let e = select::select(&dir("select-bad"), &all, &drop, "PD").unwrap_err();
+    assert!(e.to_string().contains("not a scheme kept"), "{e}");
+    let e = select::select(&dir("select-bad"), &all, &["NOPE".into()], "PD").unwrap_err();
+    assert!(e.to_string().contains("NOPE"), "{e}");
 }
 
 #[test]

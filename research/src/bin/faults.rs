@@ -62,6 +62,10 @@ struct Cli {
     /// campaign's documented figures are FADSC+FAESO's, the paper's scheme.
     #[arg(long, default_value = "FADSC+FAESO")]
     scheme: String,
+    /// Another controllers file whose schemes `--scheme` may name (candidates, e.g.
+    /// research/candidates/nreso-tuned.toml; repeatable).
+    #[arg(long)]
+    also: Vec<PathBuf>,
     /// Trace one case: THRUSTER(1-6, 0 = none),LOSS,SCALE,DELTA,SEED,FAULT_TIME (the
     /// middle of the trace), optionally DISTURBANCE_START (s).
     #[arg(long)]
@@ -98,7 +102,10 @@ fn real_main(cli: Cli) -> Result<()> {
         cfg.probe_amplitude = a;
     }
     cfg.check().map_err(anyhow::Error::msg)?;
-    let inputs = Inputs::embedded()?;
+    let mut inputs = Inputs::embedded()?;
+    for path in &cli.also {
+        inputs.add_controllers(path)?;
+    }
     let mut base = inputs.scenario("paper_s1")?;
     let mut station = plant_sim::Scenario::load(&cli.station_scenario)
         .with_context(|| cli.station_scenario.display().to_string())?;

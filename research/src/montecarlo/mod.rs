@@ -10,6 +10,7 @@
 //! * `meta`: `campaign.json` and the rows read back;
 //! * `output`: an output directory, written from its lines alone;
 //! * `merge`: shard directories into one, byte-identical to an unsharded run;
+//! * `select`: a directory with schemes left out and another default counted;
 //! * `summary`: the tables of `summary.md`;
 //! * `margin`: the default's RMSET against the lowest of the others', case by case;
 //! * `plot`: the Pareto SVGs.
@@ -24,6 +25,7 @@ pub mod meta;
 pub mod output;
 pub mod plot;
 pub mod run;
+pub mod select;
 pub mod shard;
 pub mod summary;
 
@@ -36,6 +38,10 @@ use cases::Case;
 use meta::Meta;
 use run::{Inputs, Row};
 use shard::Shard;
+
+/// The master seed the held-out campaign runs on (`campaign run`'s default): the
+/// optimiser (`campaign tune`) refuses it as a training seed.
+pub const HELD_OUT_SEED: u64 = 1;
 
 /// Default duration of a run (s): almost the 20 pi s period of eq (32), and 1000
 /// cases of every scheme within an hour of one core (the `paper` binary flies 100 s).

@@ -9,7 +9,7 @@
 //! initial errors as the paper's `x1(0) = 0`. The controllers' earth axes turn with
 //! the disturbance's, and INT (eq 39, `|tau_x| + |tau_y|`) is taken in those axes.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use guidance::{PaperTrajectory, Reference, ReferenceSource};
 use model::Vector4;
@@ -30,10 +30,10 @@ const EMBEDDED: model::embedded::Embedded = model::embed_config!(
     "controllers.toml"
 );
 
-/// Every scheme of the controllers file `file` (None: the embedded
-/// `config/controllers.toml`), in the file's order.
-pub fn schemes(file: Option<&Path>) -> Result<Vec<ControllerSpec>, Error> {
-    let (path, text) = match file {
+/// The text of the controllers file `file` (None: the embedded
+/// `config/controllers.toml`) and the path its errors name.
+pub fn controllers_text(file: Option<&Path>) -> Result<(PathBuf, String), Error> {
+    Ok(match file {
         Some(p) => (
             p.to_path_buf(),
             std::fs::read_to_string(p).map_err(|error| model::Error::Io {
@@ -48,7 +48,13 @@ pub fn schemes(file: Option<&Path>) -> Result<Vec<ControllerSpec>, Error> {
                 .expect("embedded")
                 .to_string(),
         ),
-    };
+    })
+}
+
+/// Every scheme of the controllers file `file` (None: the embedded
+/// `config/controllers.toml`), in the file's order.
+pub fn schemes(file: Option<&Path>) -> Result<Vec<ControllerSpec>, Error> {
+    let (path, text) = controllers_text(file)?;
     let f: control::ControllersFile = model::config::parse_toml(&text, &path)?;
     Ok(f.validate().map_err(|e| e.in_file(&path))?)
 }
