@@ -120,6 +120,11 @@ fn a_selection_is_byte_identical_to_a_run_of_the_schemes_kept() {
     assert!(e.to_string().contains("not a scheme kept"), "{e}");
     let e = select::select(&dir("select-bad"), &all, &["NOPE".into()], "PD").unwrap_err();
     assert!(e.to_string().contains("NOPE"), "{e}");
+    // Over itself: refused, and the campaign is untouched.
+    let before = files(&all);
+    let e = select::select(&all, &all, &drop, "ASTSMC").unwrap_err();
+    assert!(e.to_string().contains("the campaign read"), "{e}");
+    assert!(files(&all) == before);
 }
 
 #[test]

@@ -26,6 +26,13 @@ pub fn select(
     default: &str,
 ) -> Result<(Meta, Vec<PathBuf>), Error> {
     let c = output::read(input)?;
+    // Writing over the input would lose the rows of the schemes dropped.
+    if out.canonicalize().ok() == input.canonicalize().ok() {
+        return Err(bad(format!(
+            "{} is the campaign read; write to another directory",
+            out.display()
+        )));
+    }
     if let Some(d) = drop.iter().find(|d| c.meta.scheme_index(d).is_none()) {
         return Err(bad(format!("{d:?} is not a scheme of {}", input.display())));
     }
