@@ -193,7 +193,7 @@ fn real_main(cli: Cli) -> Result<()> {
         } => {
             let (path, text) = run::controllers_text(controllers.as_deref())?;
             let space = tune::space::Space::load(&space, (&path, &text))?;
-            let schemes = run::schemes(controllers.as_deref())?;
+            let schemes = run::parse_schemes(&path, &text)?;
             let opts = tune::Options {
                 cases,
                 seed,

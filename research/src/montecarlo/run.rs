@@ -55,8 +55,13 @@ pub fn controllers_text(file: Option<&Path>) -> Result<(PathBuf, String), Error>
 /// `config/controllers.toml`), in the file's order.
 pub fn schemes(file: Option<&Path>) -> Result<Vec<ControllerSpec>, Error> {
     let (path, text) = controllers_text(file)?;
-    let f: control::ControllersFile = model::config::parse_toml(&text, &path)?;
-    Ok(f.validate().map_err(|e| e.in_file(&path))?)
+    parse_schemes(&path, &text)
+}
+
+/// Every scheme of the controllers file's text `text` (its errors naming `path`).
+pub fn parse_schemes(path: &Path, text: &str) -> Result<Vec<ControllerSpec>, Error> {
+    let f: control::ControllersFile = model::config::parse_toml(text, path)?;
+    Ok(f.validate().map_err(|e| e.in_file(path))?)
 }
 
 /// The default scheme: the daemon's `[vehicle] controller` of

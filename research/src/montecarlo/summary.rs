@@ -69,7 +69,8 @@ fn wins_of(case: &[&Record], f: fn(&Record) -> f64) -> Vec<bool> {
         .collect()
 }
 
-fn q2(v: &[f64]) -> [f64; 2] {
+/// The median and p95 (nearest rank) of `v`, NaN when empty.
+pub(crate) fn median_p95(v: &[f64]) -> [f64; 2] {
     [0.5, 0.95].map(|q| quantile(v, q).unwrap_or(f64::NAN))
 }
 
@@ -92,9 +93,9 @@ pub fn group(meta: &Meta, label: &str, cases: &[&Vec<&Record>]) -> Group {
                     .iter()
                     .filter(|c| wins_of(c, Record::rmset_10)[j])
                     .count(),
-                rmset: q2(&col(Record::rmset)),
-                rmset_10: q2(&col(Record::rmset_10)),
-                int: q2(&col(Record::int)),
+                rmset: median_p95(&col(Record::rmset)),
+                rmset_10: median_p95(&col(Record::rmset_10)),
+                int: median_p95(&col(Record::int)),
                 diverged: rows.iter().filter(|r| r.status == "diverged").count(),
                 refused: rows.iter().filter(|r| r.status == "refused").count(),
                 points: rows

@@ -1,9 +1,9 @@
 //! The optimiser's objective on the training cases (see [`super`]): the other
 //! schemes' lowest RMSET per case, computed once, and a candidate's score against it.
 
-use crate::campaign::quantile;
 use crate::montecarlo::cases::Case;
 use crate::montecarlo::run::{Row, Status};
+use crate::montecarlo::summary::median_p95;
 
 /// The width of the soft count (a relative RMSET difference): a case lost by 1 %
 /// counts 0.73, won by 1 % 0.27, tied 0.5.
@@ -119,7 +119,7 @@ impl Training {
         }
         let q = |f: fn(&Row) -> f64| {
             let v: Vec<f64> = rows.iter().map(f).filter(|x| x.is_finite()).collect();
-            [0.5, 0.95].map(|p| quantile(&v, p).unwrap_or(f64::NAN))
+            median_p95(&v)
         };
         Score {
             objective: if cases == 0 {

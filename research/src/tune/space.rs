@@ -95,11 +95,7 @@ fn at<'a>(mut v: &'a mut toml::Value, path: &[String]) -> Option<&'a mut toml::V
 impl Space {
     /// Reads the space file `file` against the controllers file's text.
     pub fn load(file: &Path, controllers: (&Path, &str)) -> Result<Space, Error> {
-        let text = std::fs::read_to_string(file).map_err(|error| model::Error::Io {
-            path: file.to_path_buf(),
-            error,
-        })?;
-        let space: SpaceFile = model::config::parse_toml(&text, file)?;
+        let space: SpaceFile = model::config::load_toml(file)?;
         let doc: toml::Table = model::config::parse_toml(controllers.1, controllers.0)?;
         Space::new(space, &doc, file)
     }
